@@ -1,0 +1,60 @@
+"""The model zoo: every model of the seed documents with its parameters and citation.
+
+``get(name, **options)`` builds a model by name; ``names()`` lists them; ``info(name)``
+gives its description, citation and reference values. Each model lives in its own
+module with a ``build(**options) -> HybridSystem`` function, a ``CITATION`` string and a
+``REFERENCE`` dict of published values used by the tests.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+
+from eigengait.errors import unknown_name
+from eigengait.model.hybrid import HybridSystem
+
+# name -> module (lazy, so importing the zoo does not build every model)
+_REGISTRY: dict[str, str] = {
+    "bouncing_ball": "eigengait.robots.bouncing_ball",
+    "slip": "eigengait.robots.slip",
+    "compass_gait": "eigengait.robots.compass_gait",
+    "two_segment_leg": "eigengait.robots.two_segment_leg",
+    "pantograph_leg": "eigengait.robots.pantograph_leg",
+    "jumping_leg": "eigengait.robots.jumping_leg",
+    "pslip_quadruped": "eigengait.robots.pslip_quadruped",
+}
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    name: str
+    summary: str
+    citation: str
+    reference: dict
+    options: dict
+
+
+def names() -> list[str]:
+    return list(_REGISTRY)
+
+
+def _module(name: str):
+    if name not in _REGISTRY:
+        raise unknown_name("model", name, _REGISTRY)
+    return importlib.import_module(_REGISTRY[name])
+
+
+def get(name: str, **options) -> HybridSystem:
+    """Build the zoo model ``name`` (options are model-specific, e.g. ``ground="rigid"``)."""
+    return _module(name).build(**options)
+
+
+def info(name: str) -> ModelInfo:
+    mod = _module(name)
+    doc = (mod.__doc__ or "").strip().splitlines()
+    return ModelInfo(name, doc[0] if doc else "", getattr(mod, "CITATION", ""),
+                     dict(getattr(mod, "REFERENCE", {})), dict(getattr(mod, "OPTIONS", {})))
+
+
+__all__ = ["ModelInfo", "get", "info", "names"]

@@ -1,0 +1,126 @@
+"""Result objects of a hybrid simulation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from eigengait.model.hybrid import HybridSystem
+
+
+@dataclass(frozen=True)
+class Event:
+    """One transition taken during a run."""
+
+    name: str
+    time: float
+    source: str
+    target: str | None
+    index: int  # global transition index in ``system.transitions``
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "time": self.time, "source": self.source,
+                "target": self.target}
+
+
+@dataclass(frozen=True)
+class Sensitivities:
+    """Exact derivatives of a run's end point (through every event).
+
+    ``dxf_dx0`` (nx, nx), ``dxf_dp`` (nx, np), ``dtf_dx0`` (nx,), ``dtf_dp`` (np,) and, per
+    event, ``event_time_dx0`` (n_events, nx) and ``event_time_dp`` (n_events, np).
+    ``dtf_*`` are zero for a run that stops at a fixed final time.
+    """
+
+    dxf_dx0: np.ndarray
+    dxf_dp: np.ndarray
+    dtf_dx0: np.ndarray
+    dtf_dp: np.ndarray
+    event_time_dx0: np.ndarray
+    event_time_dp: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """A simulated hybrid trajectory.
+
+    Attributes
+    ----------
+    system:
+        The :class:`HybridSystem` that produced it.
+    t:
+        Sample times, shape ``(N,)``, non-decreasing; an event appears twice (pre and
+        post state at the same time).
+    x:
+        Sampled states, shape ``(N, nx)``.
+    mode:
+        Mode name of each sample, length ``N``.
+    events:
+        The events taken, in order.
+    params, inputs, x0:
+        The numeric parameters, inputs and initial state used.
+    final_state, t_final, final_mode:
+        End point of the run (exact, not interpolated).
+    status:
+        ``"t_final"`` (reached the final time), ``"event"`` (stopped at the requested
+        event) or ``"terminated"`` (a transition without target mode ended the run).
+    sensitivities:
+        :class:`Sensitivities` when requested.
+    stats:
+        Work counters: ``segments``, ``steps``, ``rhs_evals``.
+    """
+
+    system: HybridSystem
+    t: np.ndarray
+    x: np.ndarray
+    mode: tuple[str, ...]
+    events: tuple[Event, ...]
+    params: np.ndarray
+    inputs: np.ndarray
+    x0: np.ndarray
+    final_state: np.ndarray
+    t_final: float
+    final_mode: str
+    status: str
+    sensitivities: Sensitivities | None = None
+    stats: dict = field(default_factory=dict)
+
+    def state(self, name: str) -> np.ndarray:
+        """Samples of one state by name."""
+        if name not in self.system.state_names:
+            from eigengait.errors import unknown_name
+
+            raise unknown_name("state", name, self.system.state_names)
+        return self.x[:, self.system.state_names.index(name)]
+
+    def output(self, name: str) -> np.ndarray:
+        """A named output evaluated at every sample (mode-specific where defined)."""
+        sys = self.system
+        vals = []
+        for ti, xi, mi in zip(self.t, self.x, self.mode, strict=True):
+            f = sys.output_function(name, mi)
+            vals.append(np.array(f(ti, xi, self.params, self.inputs)).ravel())
+        return np.squeeze(np.array(vals))
+
+    def final_state_dict(self) -> dict[str, float]:
+        return self.system.as_dict("state", self.final_state)
+
+    def event_times(self, name: str | None = None) -> np.ndarray:
+        return np.array([e.time for e in self.events if name is None or e.name == name])
+
+    def as_dict(self) -> dict:
+        """JSON-ready summary (no samples)."""
+        out = {
+            "model": self.system.name,
+            "status": self.status,
+            "t_final": self.t_final,
+            "final_mode": self.final_mode,
+            "final_state": self.final_state_dict(),
+            "events": [e.as_dict() for e in self.events],
+            "params": self.system.as_dict("parameter", self.params),
+            "stats": dict(self.stats),
+        }
+        if self.system.nu:
+            out["inputs"] = self.system.as_dict("input", self.inputs)
+        return out
