@@ -1,0 +1,169 @@
+"""One mode of a hybrid system as a CasADi event-aware integrator call.
+
+A *segment* integrates one mode from ``(t0, x0)`` until the first of its guards fires or
+until the horizon ``H`` has elapsed, whichever comes first. It is a CasADi Function
+
+    segment(x0[nx], p[np], u[nu], t0, H) -> (xe[nx], dt, event)
+
+where ``xe`` is the state at the event (pre-reset) or at ``t0 + H``, ``dt`` the elapsed
+time and ``event`` the global transition index that fired (``-1`` when the horizon was
+reached). Its derivatives, including those of the event time, are exact (CasADi
+differentiates through the event location).
+
+How it is done: time is scaled, ``t = t0 + H tau`` with ``tau`` in ``[0, 1]``, and the
+integrated state is augmented to ``(x, c, a, e)``: ``c`` the elapsed time, ``a`` an
+"active" flag and ``e`` the index of the event that fired. The flow is ``H a (f, 1, 0,
+0)``; every guard of the mode is an event indicator while ``a = 1``. The CasADi
+``transition`` of every event sets ``a = 0`` (frozen dynamics, no further events) and
+records the event index. So a single integrator call returns exactly the pre-event
+state, the event time and which event it was, with sensitivities. The reset map is
+applied outside (by :mod:`eigengait.sim.simulate` or :mod:`eigengait.sim.flowmap`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import sys
+from dataclasses import dataclass
+from typing import Literal
+
+import casadi as ca
+
+from eigengait.errors import ModelError
+from eigengait.model.hybrid import HybridSystem
+
+Method = Literal["erk", "rosenbrock"]
+_METHODS = ("erk", "rosenbrock")
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """Integrator settings shared by every backend.
+
+    Attributes
+    ----------
+    method:
+        CasADi integrator plugin: ``"erk"`` (explicit embedded Runge-Kutta, default) or
+        ``"rosenbrock"`` (linearly implicit, for stiff compliant contacts). Both locate
+        events on the dense output and differentiate through them; the other CasADi
+        plugins are excluded on purpose (wrong adjoints with events, misplaced events).
+    rtol, atol:
+        Relative and absolute tolerances.
+    max_events:
+        Event count at which a run is declared Zeno and stopped with an error.
+    event_tol:
+        Tolerance of the event location iteration.
+    samples:
+        Dense output samples per segment chunk (plots and animations only).
+    dense_dt:
+        Longest sample spacing of the dense output, in seconds (``None``: one chunk per
+        segment).
+    """
+
+    method: Method = "erk"
+    rtol: float = 1e-10
+    atol: float = 1e-10
+    max_events: int = 200
+    event_tol: float = 1e-14
+    max_event_iter: int = 100
+    samples: int = 40
+    dense_dt: float | None = 0.01
+
+    def __post_init__(self) -> None:
+        if self.method not in _METHODS:
+            raise ModelError(f"unknown integrator method {self.method!r}; valid: "
+                             f"{', '.join(_METHODS)}")
+        for name in ("rtol", "atol", "event_tol"):
+            val = getattr(self, name)
+            if not (val > 0 and val < 1):
+                raise ModelError(f"SimOptions.{name} must be in (0, 1), got {val}")
+        if self.max_events < 1:
+            raise ModelError(f"SimOptions.max_events must be >= 1, got {self.max_events}")
+        if self.samples < 1:
+            raise ModelError(f"SimOptions.samples must be >= 1, got {self.samples}")
+        if self.dense_dt is not None and not self.dense_dt > 0:
+            raise ModelError(f"SimOptions.dense_dt must be positive, got {self.dense_dt}")
+
+
+def _integrator_options(opts: SimOptions) -> dict:
+    return {"abstol": opts.atol, "reltol": opts.rtol}
+
+
+def build_segment(system: HybridSystem, mode: str, opts: SimOptions) -> ca.Function:
+    """The segment Function of ``mode`` (see module docstring)."""
+    nx = system.nx
+    t0, H = ca.SX.sym("t0"), ca.SX.sym("H")
+    c, a, e = ca.SX.sym("c"), ca.SX.sym("a"), ca.SX.sym("e")
+    t = t0 + c
+    f = ca.substitute(system.modes[mode].flow, system.t, t)
+    X = ca.vertcat(system.x, c, a, e)
+    P = ca.vertcat(system.p, system.u, t0, H)
+    dae = {"x": X, "p": P, "ode": H * a * ca.vertcat(f, 1, 0, 0)}
+    own = [i for i, tr in enumerate(system.transitions) if tr.source == mode]
+    iopts = _integrator_options(opts)
+    if own:
+        indicators = [ca.substitute(system.transitions[i].indicator, system.t, t) for i in own]
+        dae["zero"] = ca.vertcat(*[ca.if_else(a > 0.5, g, 1.0) for g in indicators])
+        index, tt = ca.SX.sym("index"), ca.SX.sym("tt")
+        xs, ps = ca.SX.sym("xs", X.numel()), ca.SX.sym("ps", P.numel())
+        zs, us = ca.SX.sym("zs", 0), ca.SX.sym("us", 0)
+        global_index = sum(ca.if_else(index == k, float(g), 0.0) for k, g in enumerate(own))
+        post = ca.vertcat(xs[:nx], xs[nx], 0.0, global_index)
+        iopts["transition"] = ca.Function(
+            "transition", [index, tt, xs, zs, ps, us], [post, zs],
+            ["index", "t", "x", "z", "p", "u"], ["post_x", "post_z"])
+        iopts["event_tol"] = opts.event_tol
+        iopts["max_event_iter"] = opts.max_event_iter
+    with QuietEventNotice():
+        F = ca.integrator(f"{system.name}_{mode}_seg", opts.method, dae, 0.0, 1.0, iopts)
+    x0 = ca.MX.sym("x0", nx)
+    p = ca.MX.sym("p", system.np)
+    u = ca.MX.sym("u", system.nu)
+    t0m, Hm = ca.MX.sym("t0"), ca.MX.sym("H")
+    xf = F(x0=ca.vertcat(x0, 0, 1, -1), p=ca.vertcat(p, u, t0m, Hm))["xf"]
+    return ca.Function(f"{system.name}_{mode}_segment", [x0, p, u, t0m, Hm],
+                       [xf[:nx], xf[nx], xf[nx + 2]], ["x0", "p", "u", "t0", "H"],
+                       ["xe", "dt", "event"])
+
+
+def build_dense(system: HybridSystem, mode: str, opts: SimOptions) -> ca.Function:
+    """Event-free samples of ``mode`` at ``opts.samples`` equally spaced times in
+    ``(t0, t0 + H]``: ``dense(x0, p, u, t0, H) -> X (nx, samples)``."""
+    t0, H = ca.SX.sym("t0"), ca.SX.sym("H")
+    tau = ca.SX.sym("tau")
+    f = ca.substitute(system.modes[mode].flow, system.t, t0 + H * tau)
+    dae = {"x": system.x, "t": tau, "p": ca.vertcat(system.p, system.u, t0, H), "ode": H * f}
+    grid = [(k + 1) / opts.samples for k in range(opts.samples)]
+    F = ca.integrator(f"{system.name}_{mode}_dense", opts.method, dae, 0.0, grid,
+                      _integrator_options(opts))
+    x0 = ca.MX.sym("x0", system.nx)
+    p = ca.MX.sym("p", system.np)
+    u = ca.MX.sym("u", system.nu)
+    t0m, Hm = ca.MX.sym("t0"), ca.MX.sym("H")
+    X = F(x0=x0, p=ca.vertcat(p, u, t0m, Hm))["xf"]
+    return ca.Function(f"{system.name}_{mode}_dense", [x0, p, u, t0m, Hm], [X])
+
+
+class QuietEventNotice:
+    """Silence CasADi's "Event support is experimental" notice for one construction.
+
+    CasADi prints it to stderr when an integrator with events is created. It is a known,
+    deliberate use (see docs/design.md), so that one line is dropped here and nowhere
+    else; any other output is passed on unchanged.
+    """
+
+    _NOTICE = "Event support is experimental"
+
+    def __enter__(self):
+        self._buffer = io.StringIO()
+        self._redirect = contextlib.redirect_stderr(self._buffer)
+        self._redirect.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        self._redirect.__exit__(*exc)
+        for line in self._buffer.getvalue().splitlines(keepends=True):
+            if self._NOTICE not in line:
+                sys.stderr.write(line)
+        return False
