@@ -33,9 +33,11 @@ REFERENCE: dict = {}
 OPTIONS: dict = {}
 DRAWING = [["mass", "foot"]]  # polylines of points with outputs <point>_x, <point>_z
 SCENARIOS = {
-    "stride": dict(init={"y": 1.0, "vx": 5.0}, until="apex", t_max=5.0, min_events=3,
-                   conservative=True),
-    "three_strides": dict(init={"y": 1.0, "vx": 5.0}, t_final=1.5, min_events=6,
+    # starts just after an apex (vy < 0) so that finite differences of the initial state
+    # do not move the start across the apex section
+    "stride": dict(init={"y": 1.0, "vx": 5.0, "vy": -0.2}, until="apex", t_max=5.0,
+                   min_events=3, conservative=True),
+    "three_strides": dict(init={"y": 1.0, "vx": 5.0, "vy": -0.2}, t_final=1.33, min_events=6,
                           conservative=True),
 }
 

@@ -11,11 +11,14 @@ reached). Its derivatives, including those of the event time, are exact (CasADi
 differentiates through the event location).
 
 How it is done: time is scaled, ``t = t0 + H tau`` with ``tau`` in ``[0, 1]``, and the
-integrated state is augmented to ``(x, c, a, e)``: ``c`` the elapsed time, ``a`` an
-"active" flag and ``e`` the index of the event that fired. The flow is ``H a (f, 1, 0,
-0)``; every guard of the mode is an event indicator while ``a = 1``. The CasADi
-``transition`` of every event sets ``a = 0`` (frozen dynamics, no further events) and
-records the event index. So a single integrator call returns exactly the pre-event
+integrated state is augmented to ``(x, c, a, e, arm)``: ``c`` the elapsed time, ``a`` an
+"active" flag, ``e`` the index of the event that fired and ``arm`` one flag per guard.
+The flow is ``H a (f, 1, 0, 0, 0)``; every armed guard of the mode is an event indicator
+while ``a = 1``. The CasADi ``transition`` of a guard event sets ``a = 0`` (frozen
+dynamics, no further events) and records the event index. A guard that is not clearly
+positive at the start of the mode is armed by an extra "arming" event when it rises
+above ``SimOptions.arm_threshold``, so CasADi's positive-to-negative rule holds also for
+guards that sit at zero after a reset (a section that has just fired). So a single integrator call returns exactly the pre-event
 state, the event time and which event it was, with sensitivities. The reset map is
 applied outside (by :mod:`eigengait.sim.simulate` or :mod:`eigengait.sim.flowmap`).
 """
@@ -59,6 +62,10 @@ class SimOptions:
     dense_dt:
         Longest sample spacing of the dense output, in seconds (``None``: one chunk per
         segment).
+    arm_threshold:
+        A guard that starts a mode at or just above zero (the section that has just
+        fired, a lift-off guard at touchdown) is armed only once its indicator exceeds
+        this value; this keeps an apex from firing twice on round-off.
     """
 
     method: Method = "erk"
@@ -67,6 +74,7 @@ class SimOptions:
     max_events: int = 200
     event_tol: float = 1e-14
     max_event_iter: int = 100
+    arm_threshold: float = 1e-10
     samples: int = 40
     dense_dt: float | None = 0.01
 
@@ -97,31 +105,47 @@ def build_segment(system: HybridSystem, mode: str, opts: SimOptions) -> ca.Funct
     c, a, e = ca.SX.sym("c"), ca.SX.sym("a"), ca.SX.sym("e")
     t = t0 + c
     f = ca.substitute(system.modes[mode].flow, system.t, t)
-    X = ca.vertcat(system.x, c, a, e)
-    P = ca.vertcat(system.p, system.u, t0, H)
-    dae = {"x": X, "p": P, "ode": H * a * ca.vertcat(f, 1, 0, 0)}
     own = [i for i, tr in enumerate(system.transitions) if tr.source == mode]
+    n = len(own)
+    arm = ca.SX.sym("arm", n)
+    X = ca.vertcat(system.x, c, a, e, arm)
+    P = ca.vertcat(system.p, system.u, t0, H)
+    dae = {"x": X, "p": P, "ode": H * a * ca.vertcat(f, 1, 0, 0, ca.SX.zeros(n))}
     iopts = _integrator_options(opts)
+    indicators = [ca.substitute(system.transitions[i].indicator, system.t, t) for i in own]
     if own:
-        indicators = [ca.substitute(system.transitions[i].indicator, system.t, t) for i in own]
-        dae["zero"] = ca.vertcat(*[ca.if_else(a > 0.5, g, 1.0) for g in indicators])
+        active = a > 0.5
+        fire = [ca.if_else(ca.logic_and(active, arm[k] > 0.5), g, 1.0)
+                for k, g in enumerate(indicators)]
+        arming = [ca.if_else(ca.logic_and(active, arm[k] < 0.5), opts.arm_threshold - g, 1.0)
+                  for k, g in enumerate(indicators)]
+        dae["zero"] = ca.vertcat(*fire, *arming)
         index, tt = ca.SX.sym("index"), ca.SX.sym("tt")
         xs, ps = ca.SX.sym("xs", X.numel()), ca.SX.sym("ps", P.numel())
         zs, us = ca.SX.sym("zs", 0), ca.SX.sym("us", 0)
+        fired = index < n - 0.5
         global_index = sum(ca.if_else(index == k, float(g), 0.0) for k, g in enumerate(own))
-        post = ca.vertcat(xs[:nx], xs[nx], 0.0, global_index)
+        armed = [ca.if_else(index == n + k, 1.0, xs[nx + 3 + k]) for k in range(n)]
+        post = ca.vertcat(xs[:nx], xs[nx], ca.if_else(fired, 0.0, xs[nx + 1]),
+                          ca.if_else(fired, global_index, xs[nx + 2]), *armed)
         iopts["transition"] = ca.Function(
             "transition", [index, tt, xs, zs, ps, us], [post, zs],
             ["index", "t", "x", "z", "p", "u"], ["post_x", "post_z"])
         iopts["event_tol"] = opts.event_tol
         iopts["max_event_iter"] = opts.max_event_iter
+        iopts["max_events"] = 2 * n + 2
     with QuietEventNotice():
         F = ca.integrator(f"{system.name}_{mode}_seg", opts.method, dae, 0.0, 1.0, iopts)
+    # a guard is armed at the start only if it is clearly positive there
+    arm_fn = ca.Function("arm0", [system.x, system.p, system.u, t0],
+                         [ca.vertcat(*[ca.substitute(g, c, 0) > opts.arm_threshold
+                                       for g in indicators]) if own else ca.SX(0, 1)])
     x0 = ca.MX.sym("x0", nx)
     p = ca.MX.sym("p", system.np)
     u = ca.MX.sym("u", system.nu)
     t0m, Hm = ca.MX.sym("t0"), ca.MX.sym("H")
-    xf = F(x0=ca.vertcat(x0, 0, 1, -1), p=ca.vertcat(p, u, t0m, Hm))["xf"]
+    arm0 = arm_fn(x0, p, u, t0m)
+    xf = F(x0=ca.vertcat(x0, 0, 1, -1, arm0), p=ca.vertcat(p, u, t0m, Hm))["xf"]
     return ca.Function(f"{system.name}_{mode}_segment", [x0, p, u, t0m, Hm],
                        [xf[:nx], xf[nx], xf[nx + 2]], ["x0", "p", "u", "t0", "H"],
                        ["xe", "dt", "event"])

@@ -1,0 +1,220 @@
+"""The hybrid flow map as one CasADi Function: fast, batched and differentiable.
+
+:class:`FlowMap` unrolls up to ``max_events + 1`` segments of a hybrid system into a single
+MX Function ``(x0, p, u) -> (xf, tf, ...)``. The mode is carried as a number: each unrolled
+step dispatches the segment of the current mode with ``Function.conditional`` (a CasADi
+Switch, so only that mode's integrator runs), then the reset of the event that fired, and
+the next mode. A run that has stopped (the ``until`` event, the final time, or a terminal
+transition) enters a "done" branch that passes the state through unchanged.
+
+Because it is a single Function it can be
+
+* differentiated exactly (forward sensitivities through events; :meth:`FlowMap.jacobian`),
+* evaluated for many initial states or parameter sets at once (``Function.map``;
+  :meth:`FlowMap.batch`),
+* compiled to C and cached on disk (:mod:`eigengait.sim.codegen`).
+
+The user-facing :func:`eigengait.sim.simulate` uses the same segment Functions one at a
+time (for the event log and dense output); tests check that both agree.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from eigengait.errors import ModelError, SimulationError
+from eigengait.model.hybrid import HybridSystem
+from eigengait.sim.codegen import compile_function
+from eigengait.sim.segment import QuietEventNotice, SimOptions, build_segment
+from eigengait.sim.simulate import DEFAULT_T_MAX
+
+
+@dataclass(frozen=True)
+class FlowMapResult:
+    """End point of one flow-map evaluation.
+
+    ``events`` and ``event_times`` list the transitions taken (global indices);
+    ``reached`` tells whether the run ended as asked (the ``until`` event fired, or the
+    final time was reached).
+    """
+
+    final_state: np.ndarray
+    t_final: float
+    events: np.ndarray
+    event_times: np.ndarray
+    reached: bool
+
+
+class FlowMap:
+    """``x0 -> x(until event or t_final)`` of a hybrid system as a CasADi Function.
+
+    Parameters
+    ----------
+    system:
+        The hybrid system.
+    until, t_final:
+        Exactly one: stop at the first occurrence of this event (post-reset state), or at
+        this time.
+    mode:
+        Starting mode (default ``system.initial_mode``).
+    max_events:
+        Number of events the unrolled map can take (each costs nothing when unused).
+    t_max:
+        Time limit when stopping at an event.
+    options:
+        :class:`SimOptions` for the integrators.
+    compile:
+        Generate C code, compile it with gcc and load it (cached on disk); falls back to
+        the CasADi virtual machine with a warning if compilation fails.
+    """
+
+    def __init__(self, system: HybridSystem, *, until: str | None = None,
+                 t_final: float | None = None, mode: str | None = None, max_events: int = 8,
+                 t_max: float = DEFAULT_T_MAX, options: SimOptions | None = None,
+                 compile: bool = False) -> None:
+        if (until is None) == (t_final is None):
+            raise ModelError("give exactly one of until (an event name) or t_final")
+        if max_events < 1:
+            raise ModelError(f"max_events must be >= 1, got {max_events}")
+        self.system = system
+        self.until = until
+        self.mode = system.initial_mode if mode is None else mode
+        system.mode_index(self.mode)
+        self.stop = system.events_named(until) if until is not None else ()
+        self.horizon = float(t_final if t_final is not None else t_max)
+        self.max_events = max_events
+        self.options = options or SimOptions()
+        self.compiled = compile
+        self.symbolic = self._build()
+        self.function = compile_function(self.symbolic) if compile else self.symbolic
+
+    # -- construction ------------------------------------------------------------------
+    def _build(self) -> ca.Function:
+        sys, opts = self.system, self.options
+        nx, nm = sys.nx, len(sys.modes)
+        segs = [build_segment(sys, m, opts) for m in sys.mode_names]
+        xs, ps, us = ca.MX.sym("x", nx), ca.MX.sym("p", sys.np), ca.MX.sym("u", sys.nu)
+        ts, Hs = ca.MX.sym("t0"), ca.MX.sym("H")
+        done = ca.Function("done", [xs, ps, us, ts, Hs], [xs, 0, -2])
+        segment = ca.Function.conditional("segment", segs, done)
+        resets = [ca.Function(f"reset{i}", [sys.t, sys.x, sys.p, sys.u], [tr.reset])
+                  for i, tr in enumerate(sys.transitions)]
+        identity = ca.Function("identity", [sys.t, sys.x, sys.p, sys.u], [sys.x])
+        reset = ca.Function.conditional("reset", resets, identity)
+        # next mode as a function of the event index: stop/terminal/no event -> done (nm)
+        e = ca.SX.sym("e")
+        nxt = ca.SX(nm)
+        for i, tr in enumerate(sys.transitions):
+            target = nm if (i in self.stop or tr.target is None) else sys.mode_index(tr.target)
+            nxt = ca.if_else(e == i, target, nxt)
+        reached_by = ca.SX(0)
+        for i in self.stop:
+            reached_by = ca.if_else(e == i, 1, reached_by)
+        if self.until is None:
+            reached_by = ca.if_else(e == -1, 1, reached_by)
+        next_mode = ca.Function("next_mode", [e], [nxt, reached_by])
+
+        x0, p, u = ca.MX.sym("x0", nx), ca.MX.sym("p", sys.np), ca.MX.sym("u", sys.nu)
+        x, t, mode, reached = x0, ca.MX(0), ca.MX(sys.mode_index(self.mode)), ca.MX(0)
+        ev_log, t_log = [], []
+        for _ in range(self.max_events + 1):
+            xe, dt, ev = segment(mode, x, p, u, t, self.horizon - t)
+            t = t + dt
+            x = reset(ev, t, xe, p, u)
+            mode, hit = next_mode(ev)
+            reached = ca.fmax(reached, hit)
+            ev_log.append(ev)
+            t_log.append(t)
+        return ca.Function(
+            f"{sys.name}_flowmap", [x0, p, u],
+            [x, t, ca.vertcat(*ev_log), ca.vertcat(*t_log), reached],
+            ["x0", "p", "u"], ["xf", "tf", "events", "event_times", "reached"])
+
+    @functools.cached_property
+    def jacobian_function(self) -> ca.Function:
+        """``(x0, p, u) -> (xf, tf, dxf_dx0, dxf_dp, dtf_dx0, dtf_dp, reached)``."""
+        f = self.symbolic
+        x0, p, u = f.mx_in()
+        out = f(x0, p, u)
+        y = ca.vertcat(out[0], out[1])
+        with QuietEventNotice():
+            J = ca.jacobian(y, ca.vertcat(x0, p))
+        nx = self.system.nx
+        fn = ca.Function(f"{f.name()}_jac", [x0, p, u],
+                         [out[0], out[1], J[:nx, :nx], J[:nx, nx:], J[nx, :nx], J[nx, nx:],
+                          out[4]])
+        return compile_function(fn) if self.compiled else fn
+
+    # -- evaluation --------------------------------------------------------------------
+    def _args(self, x0, p, u):
+        sys = self.system
+        x0 = np.asarray(x0, dtype=float).ravel()
+        p = sys.parameter_vector() if p is None else np.asarray(p, dtype=float).ravel()
+        u = sys.input_vector() if u is None else np.asarray(u, dtype=float).ravel()
+        for name, vec, size in (("x0", x0, sys.nx), ("p", p, sys.np), ("u", u, sys.nu)):
+            if vec.size != size:
+                raise ModelError(f"{name} must have {size} entries, got {vec.size}")
+            if not np.all(np.isfinite(vec)):
+                raise ModelError(f"{name} contains NaN or infinite values")
+        return x0, p, u
+
+    def _check(self, reached: bool, throw: bool) -> None:
+        if not reached and throw:
+            what = f"event {self.until!r}" if self.until else "the final time"
+            raise SimulationError(
+                f"{self.system.name}: {what} was not reached within {self.max_events} events "
+                f"and t_max={self.horizon:g} s", status="event_not_reached")
+
+    def __call__(self, x0, p=None, u=None, *, throw: bool = True) -> FlowMapResult:
+        x0, p, u = self._args(x0, p, u)
+        xf, tf, ev, te, reached = (np.array(v, dtype=float) for v in self.function(x0, p, u))
+        ok = bool(reached.item() > 0.5)
+        self._check(ok, throw)
+        ev = ev.ravel().round().astype(int)
+        taken = ev >= 0
+        return FlowMapResult(xf.ravel(), float(tf.item()), ev[taken], te.ravel()[taken], ok)
+
+    def jacobian(self, x0, p=None, u=None, *, throw: bool = True):
+        """Exact ``(xf, tf, dxf_dx0, dxf_dp, dtf_dx0, dtf_dp)``."""
+        x0, p, u = self._args(x0, p, u)
+        out = [np.array(v, dtype=float) for v in self.jacobian_function(x0, p, u)]
+        self._check(bool(out[6].item() > 0.5), throw)
+        return (out[0].ravel(), float(out[1].item()), out[2], out[3], out[4].ravel(),
+                out[5].ravel())
+
+    @functools.lru_cache(maxsize=8)  # noqa: B019 - FlowMap objects are long-lived
+    def batched(self, n: int) -> ca.Function:
+        """The flow map over ``n`` columns of inputs (``Function.map``, serial), compiled
+        when the flow map is."""
+        fm = self.symbolic.map(n)
+        return compile_function(fm) if self.compiled else fm
+
+    def batch(self, X0, P=None, U=None, *, throw: bool = True):
+        """Evaluate for many initial states (rows of ``X0``) and parameter sets.
+
+        Returns ``(XF (N, nx), TF (N,), reached (N,))``.
+        """
+        sys = self.system
+        X0 = np.atleast_2d(np.asarray(X0, dtype=float))
+        n = X0.shape[0]
+        P = np.tile(sys.parameter_vector(), (n, 1)) if P is None else np.atleast_2d(P)
+        U = np.tile(sys.input_vector(), (n, 1)) if U is None else np.atleast_2d(U)
+        if X0.shape[1] != sys.nx or P.shape != (n, sys.np) or U.shape != (n, sys.nu):
+            raise ModelError(f"batch shapes: X0 {X0.shape}, P {P.shape}, U {U.shape}; expected "
+                             f"({n}, {sys.nx}), ({n}, {sys.np}), ({n}, {sys.nu})")
+        for name, arr in (("X0", X0), ("P", P), ("U", U)):
+            if not np.all(np.isfinite(arr)):
+                raise ModelError(f"{name} contains NaN or infinite values")
+        out = self.batched(n)(X0.T, P.T, U.T)
+        XF = np.array(out[0], dtype=float).T
+        TF = np.array(out[1], dtype=float).ravel()
+        reached = np.array(out[4], dtype=float).ravel() > 0.5
+        if throw and not reached.all():
+            bad = np.flatnonzero(~reached)
+            raise SimulationError(f"{sys.name}: {bad.size} of {n} runs did not end as asked "
+                                  f"(first: row {bad[0]})", status="event_not_reached")
+        return XF, TF, reached

@@ -1,0 +1,127 @@
+"""Independent reference simulator on scipy's ``solve_ivp``, for cross-checks.
+
+It runs the same :class:`~eigengait.model.hybrid.HybridSystem` (flows, guards, resets
+evaluated numerically from their CasADi Functions) with scipy's own integrator and event
+location, and reproduces the event semantics of the CasADi backend: an event fires only on
+a strict crossing in its direction, so a guard that starts a mode at zero or on the wrong
+side is armed only once it has been on the right side. Slow; meant for tests.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from eigengait.errors import SimulationError
+from eigengait.model.hybrid import HybridSystem
+from eigengait.sim.simulate import resolve_run
+from eigengait.sim.trajectory import Event, Trajectory
+
+
+def simulate_reference(
+    system: HybridSystem,
+    init: Mapping[str, float] | Sequence[float] | None = None,
+    *,
+    params: Mapping[str, float] | Sequence[float] | None = None,
+    inputs: Mapping[str, float] | Sequence[float] | None = None,
+    mode: str | None = None,
+    t_final: float | None = None,
+    until: str | None = None,
+    t_max: float | None = None,
+    method: str = "DOP853",
+    rtol: float = 1e-12,
+    atol: float = 1e-12,
+    max_events: int = 200,
+) -> Trajectory:
+    """Simulate like :func:`eigengait.sim.simulate` with ``scipy.integrate.solve_ivp``.
+
+    ``method`` is any solve_ivp method (``"Radau"`` for stiff compliant contacts). Only the
+    event points and the solver's own steps are sampled; no sensitivities.
+    """
+    x0, p, u, mode, horizon = resolve_run(system, init, params, inputs, mode, t_final,
+                                          until, t_max)
+    stop = set(system.events_named(until)) if until is not None else set()
+    t, x = 0.0, x0.copy()
+    ts, xs, ms, events = [t], [x.copy()], [mode], []
+    status = "t_final"
+    while True:
+        flow = system.flow_function(mode)
+        own = [i for i, tr in enumerate(system.transitions) if tr.source == mode]
+        fns = [_event_fn(system, i, p, u) for i in own]
+        sol = solve_ivp(lambda tt, xx, f=flow: np.array(f(tt, xx, p, u)).ravel(),
+                        (t, horizon), x, method=method, rtol=rtol, atol=atol, events=fns,
+                        dense_output=False)
+        if sol.status == -1:
+            raise SimulationError(f"{system.name}: solve_ivp failed in mode {mode!r}: "
+                                  f"{sol.message}", status="integrator_failed")
+        ts.extend(sol.t[1:])
+        xs.extend(sol.y.T[1:])
+        ms.extend([mode] * (sol.t.size - 1))
+        fired = [(te[0], k) for k, te in enumerate(sol.t_events) if te.size]
+        if not fired:
+            t, x = float(sol.t[-1]), sol.y[:, -1].copy()
+            if until is not None:
+                raise SimulationError(f"{system.name}: event {until!r} not reached before "
+                                      f"t_max={horizon:g}", status="event_not_reached")
+            break
+        te, k = min(fired)
+        index = own[k]
+        xe = sol.y_events[k][0]
+        tr = system.transitions[index]
+        t = float(te)
+        ts.append(t)
+        xs.append(xe.copy())
+        ms.append(mode)
+        x = np.array(system.reset_function(index)(t, xe, p, u), dtype=float).ravel()
+        events.append(Event(tr.name, t, tr.source, tr.target, index))
+        if index in stop:
+            mode, status = tr.target or mode, "event"
+            break
+        if tr.target is None:
+            status = "terminated"
+            break
+        mode = tr.target
+        ts.append(t)
+        xs.append(x.copy())
+        ms.append(mode)
+        if len(events) >= max_events:
+            raise SimulationError(f"{system.name}: more than {max_events} events (Zeno)",
+                                  status="zeno")
+    if ts[-1] != t or not np.array_equal(xs[-1], x):
+        ts.append(t)
+        xs.append(x.copy())
+        ms.append(mode)
+    return Trajectory(system=system, t=np.array(ts), x=np.array(xs), mode=tuple(ms),
+                      events=tuple(events), params=p, inputs=u, x0=x0, final_state=x,
+                      t_final=t, final_mode=mode, status=status,
+                      stats={"backend": "scipy", "events": len(events)})
+
+
+ARM_THRESHOLD = 1e-10  # same as SimOptions.arm_threshold
+
+
+def _event_fn(system: HybridSystem, index: int, p, u):
+    """A solve_ivp event for one transition, armed once the indicator is positive."""
+    guard = system.guard_function(index)
+    sign = 1.0 if system.transitions[index].direction == "falling" else -1.0
+    armed = [False]
+    first = [True]
+
+    def event(t, x):
+        val = sign * float(guard(t, x, p, u))
+        if not armed[0]:
+            # at the start of a mode, a guard that sits at zero up to round-off (the
+            # section that just fired) is not armed yet
+            if val > (ARM_THRESHOLD if first[0] else 0.0):
+                armed[0] = True
+            else:
+                first[0] = False
+                return 1.0
+        first[0] = False
+        return val
+
+    event.terminal = True
+    event.direction = -1
+    return event

@@ -1,0 +1,192 @@
+"""GIF animations of a simulated hybrid trajectory.
+
+A model is drawn as polylines of named points: point ``P`` is located by the outputs
+``P_x`` and ``P_z`` (mode-specific outputs take precedence, so a stance foot can be pinned
+while a flight foot follows the body). The polylines come from the ``DRAWING`` list of the
+model's module in the zoo (e.g. ``[["mass", "foot"]]`` for the SLIP), or are given
+explicitly; without either, every point with both outputs is drawn as a dot.
+
+Frames are resampled uniformly in time (at most ``max_frames``) from the trajectory's dense
+samples, taking the latest sample at or before each frame time, so a frame never mixes the
+pre- and post-event states. The GIF is written with matplotlib's ``PillowWriter``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.animation import PillowWriter
+
+from eigengait.errors import ModelError
+from eigengait.model.hybrid import HybridSystem
+from eigengait.sim.trajectory import Trajectory
+from eigengait.viz.plots import new_figure
+
+Drawing = Sequence[Sequence[str]]
+
+FOLLOW_RATIO = 3.0  # a scene wider than this many heights is followed by the camera
+AX_MAX = (5.6, 3.4)  # largest drawing area in inches (width, height)
+AX_MIN = (2.4, 1.2)  # smallest drawing area in inches
+
+
+def registered_drawing(system: HybridSystem) -> list[list[str]] | None:
+    """The ``DRAWING`` polylines of the zoo module named like ``system``, or ``None`` if
+    the model is not in the zoo or its module has no drawing."""
+    from eigengait import robots
+
+    if system.name not in robots.names():
+        return None
+    try:
+        module = robots._module(system.name)
+    except Exception:  # a zoo module that fails to import simply has no drawing
+        return None
+    drawing = getattr(module, "DRAWING", None)
+    return [list(line) for line in drawing] if drawing else None
+
+
+def point_names(system: HybridSystem) -> list[str]:
+    """Every point ``P`` for which the system has outputs ``P_x`` and ``P_z`` (in any
+    mode), in declaration order."""
+    outputs = system.output_names()
+    return [n[:-2] for n in outputs if n.endswith("_x") and f"{n[:-2]}_z" in outputs]
+
+
+def frame_indices(t: np.ndarray, *, fps: float, max_frames: int) -> tuple[np.ndarray, np.ndarray]:
+    """Frame times, shape ``(F,)``, uniform on ``[t[0], t[-1]]`` with ``F = min(max_frames,
+    duration * fps + 1)`` (at least 2), and the index into ``t`` of the latest sample at or
+    before each frame time, shape ``(F,)``."""
+    t = np.asarray(t, dtype=float)
+    duration = float(t[-1] - t[0])
+    n = int(min(max_frames, max(2, round(duration * fps) + 1)))
+    times = np.linspace(t[0], t[-1], n)
+    idx = np.clip(np.searchsorted(t, times, side="right") - 1, 0, len(t) - 1)
+    return times, idx
+
+
+def point_positions(traj: Trajectory, points: Sequence[str], idx: np.ndarray) -> np.ndarray:
+    """Positions of ``points`` at the samples ``idx``: shape ``(F, n_points, 2)`` holding
+    ``(P_x, P_z)``; ``NaN`` where a point is not defined in the sample's mode."""
+    system = traj.system
+    out = np.full((len(idx), len(points), 2), np.nan)
+    for f, i in enumerate(idx):
+        ti, xi, mi = traj.t[i], traj.x[i], traj.mode[i]
+        for j, point in enumerate(points):
+            for k, axis in enumerate(("x", "z")):
+                try:
+                    fn = system.output_function(f"{point}_{axis}", mi)
+                except ModelError:
+                    continue
+                out[f, j, k] = float(np.asarray(fn(ti, xi, traj.params, traj.inputs)).item())
+    return out
+
+
+def animate_trajectory(traj: Trajectory, path: str | Path, *, fps: float = 20,
+                       max_frames: int = 150, drawing: Drawing | None = None,
+                       dpi: int = 80) -> Path:
+    """Write a GIF animation of ``traj`` to ``path``.
+
+    Parameters
+    ----------
+    traj:
+        A simulated trajectory (``traj.t`` shape ``(N,)``, ``traj.x`` shape ``(N, nx)``).
+    path:
+        Output file; must end in ``.gif``.
+    fps:
+        Frames per second of real time, and of the GIF. When ``duration * fps`` exceeds
+        ``max_frames`` the frames are spread over the whole run, so the GIF plays faster
+        than real time (the time stamp in each frame shows the simulated time).
+    max_frames:
+        Upper bound on the number of frames ``F``.
+    drawing:
+        Polylines of point names (default: the model module's ``DRAWING``; without one,
+        all points with ``P_x``/``P_z`` outputs as dots).
+    dpi:
+        Resolution of the frames (the figure is about 6 x 3.5 inches).
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+    """
+    path = Path(path)
+    if path.suffix.lower() != ".gif":
+        raise ModelError(f"animation file must end in .gif, got {str(path)!r}")
+    if not (fps > 0 and max_frames >= 2):
+        raise ModelError(f"need fps > 0 and max_frames >= 2, got fps={fps}, "
+                         f"max_frames={max_frames}")
+    system = traj.system
+    lines = _resolve_drawing(system, drawing)
+    points = list(dict.fromkeys(p for line in lines for p in line))
+    times, idx = frame_indices(traj.t, fps=fps, max_frames=max_frames)
+    pos = point_positions(traj, points, idx)
+    lo, hi = _limits(pos)
+    span = hi - lo
+    follow = span[0] > FOLLOW_RATIO * span[1]  # long run: a camera follows the robot
+    view_x = FOLLOW_RATIO * span[1] if follow else span[0]
+    scale = min(AX_MAX[0] / view_x, AX_MAX[1] / span[1])  # inches per metre
+    ax_w, ax_h = max(view_x * scale, AX_MIN[0]), max(span[1] * scale, AX_MIN[1])
+    fig = new_figure(ax_w + 0.75, ax_h + 0.8)
+    ax = fig.add_axes((0.6 / (ax_w + 0.75), 0.45 / (ax_h + 0.8), ax_w / (ax_w + 0.75),
+                       ax_h / (ax_h + 0.8)))
+    ax.set_xlim(lo[0], lo[0] + view_x)
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal", adjustable="box")
+    ax.axhline(0.0, color="#6b4f2a", lw=2.0, zorder=1)
+    ax.set_xlabel("x [m]", fontsize=8)
+    ax.set_ylabel("z [m]", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.set_title(system.name, fontsize=9)
+    first = points.index(lines[0][0])
+    ax.plot(pos[:, first, 0], pos[:, first, 1], color="0.8", lw=0.8, zorder=1)
+    artists = [ax.plot([], [], "o-", color="#1f4e79", lw=2.5, ms=7 if len(line) > 1 else 10,
+                       zorder=3)[0] for line in lines]
+    stamp = ax.text(0.01, 0.97, "", transform=ax.transAxes, va="top", fontsize=8,
+                    family="monospace")
+    slots = [[points.index(p) for p in line] for line in lines]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    writer = PillowWriter(fps=fps)
+    with writer.saving(fig, str(path), dpi):
+        for f, i in enumerate(idx):
+            for artist, slot in zip(artists, slots, strict=True):
+                artist.set_data(pos[f, slot, 0], pos[f, slot, 1])
+            if follow:
+                center = np.nanmean(pos[f, :, 0]) if np.isfinite(pos[f, :, 0]).any() else 0.0
+                ax.set_xlim(center - 0.5 * view_x, center + 0.5 * view_x)
+            stamp.set_text(f"t = {times[f]:7.3f} s   {traj.mode[i]}")
+            writer.grab_frame()
+    return path
+
+
+def _resolve_drawing(system: HybridSystem, drawing: Drawing | None) -> list[list[str]]:
+    lines = [list(line) for line in drawing] if drawing else registered_drawing(system)
+    available = point_names(system)
+    if not lines:
+        if not available:
+            raise ModelError(f"{system.name}: nothing to draw: the model has no DRAWING and "
+                             f"no point outputs named <P>_x and <P>_z")
+        return [[p] for p in available]
+    for line in lines:
+        if not line:
+            raise ModelError(f"{system.name}: empty polyline in the drawing {lines}")
+        for p in line:
+            if p not in available:
+                raise ModelError(f"{system.name}: the drawing uses point {p!r}, but the model "
+                                 f"has no outputs {p}_x and {p}_z; points with both: "
+                                 f"{', '.join(available) or '(none)'}")
+    return lines
+
+
+def _limits(pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Axis limits ``(lo, hi)`` (each ``(2,)``) covering every point and the ground."""
+    flat = pos.reshape(-1, 2)
+    flat = flat[np.all(np.isfinite(flat), axis=1)]
+    if flat.size == 0:
+        flat = np.zeros((1, 2))
+    lo = np.minimum(flat.min(axis=0), [np.inf, 0.0])
+    hi = np.maximum(flat.max(axis=0), [-np.inf, 0.0])
+    span = np.maximum(hi - lo, 0.2)
+    center = 0.5 * (lo + hi)
+    span = np.maximum(span, [0.5 * span[1], 0.0])  # keep narrow scenes (a ball) visible
+    return center - 0.55 * span - 0.05, center + 0.55 * span + 0.05

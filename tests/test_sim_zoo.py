@@ -1,0 +1,101 @@
+"""Every zoo model: CasADi backend vs the scipy reference, energy conservation, exact
+sensitivities vs finite differences, FlowMap vs simulate (foundation acceptance 3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from eigengait.sim import FlowMap, simulate, simulate_reference
+from helpers import (
+    assert_close_scaled,
+    build,
+    central_difference,
+    options,
+    run_kwargs,
+    zoo_scenarios,
+)
+
+SCENARIOS = zoo_scenarios()
+IDS = [f"{m}-{s}" for m, s, _ in SCENARIOS]
+
+
+def _init(system, spec):
+    return system.state_vector(spec.get("init"))
+
+
+@pytest.mark.parametrize(("model", "scenario", "spec"), SCENARIOS, ids=IDS)
+def test_casadi_matches_scipy_reference(model, scenario, spec):
+    system = build(model, spec)
+    x0 = _init(system, spec)
+    kw = run_kwargs(spec)
+    traj = simulate(system, x0, options=options(spec, rtol=1e-11, atol=1e-11), dense=False,
+                    **kw)
+    ref = simulate_reference(system, x0, method=spec.get("reference_method", "DOP853"),
+                             rtol=1e-12, atol=1e-12, **kw)
+    assert len(traj.events) >= spec.get("min_events", 0)
+    assert [e.name for e in traj.events] == [e.name for e in ref.events]
+    assert_close_scaled(traj.event_times(), ref.event_times(), 1e-8, "event times")
+    assert_close_scaled(traj.final_state, ref.final_state, 1e-8, "final state")
+    assert traj.t_final == pytest.approx(ref.t_final, rel=1e-8, abs=1e-8)
+
+
+CONSERVATIVE = [(m, s, sp) for m, s, sp in SCENARIOS if sp.get("conservative")]
+
+
+@pytest.mark.parametrize(("model", "scenario", "spec"), CONSERVATIVE,
+                         ids=[f"{m}-{s}" for m, s, _ in CONSERVATIVE])
+def test_energy_is_conserved(model, scenario, spec):
+    system = build(model, spec)
+    traj = simulate(system, _init(system, spec), options=options(spec, rtol=1e-12, atol=1e-12),
+                    **run_kwargs(spec))
+    energy = traj.output("energy")
+    scale = max(abs(energy).max(), 1e-300)
+    drift = np.abs(energy - energy[0]).max() / scale
+    assert drift <= 1e-9, f"relative energy drift {drift:.3g}"
+
+
+@pytest.mark.parametrize(("model", "scenario", "spec"), SCENARIOS, ids=IDS)
+def test_sensitivities_match_central_differences(model, scenario, spec):
+    system = build(model, spec)
+    x0 = _init(system, spec)
+    p = system.parameter_vector(spec.get("params"))
+    kw = run_kwargs(spec)
+    kw.pop("params", None)
+    opts = options(spec, rtol=1e-13, atol=1e-13)
+    traj = simulate(system, x0, params=p, options=opts, sensitivities=True, dense=False, **kw)
+    sens = traj.sensitivities
+    names = [e.name for e in traj.events]
+
+    def end(x, pp):
+        tr = simulate(system, x, params=pp, options=opts, dense=False, **kw)
+        assert [e.name for e in tr.events] == names, "finite-difference step changed events"
+        return np.concatenate([tr.final_state, [tr.t_final], tr.event_times()])
+
+    h = spec.get("fd_step", 2e-5)
+    Jx = central_difference(lambda x: end(x, p), x0, h)
+    Jp = central_difference(lambda pp: end(x0, pp), p, h) if p.size else np.zeros((0, 0))
+    nx = system.nx
+    assert_close_scaled(sens.dxf_dx0, Jx[:nx], 1e-6, "dxf/dx0")
+    assert_close_scaled(sens.dtf_dx0, Jx[nx], 1e-6, "dtf/dx0")
+    assert_close_scaled(sens.event_time_dx0, Jx[nx + 1:].reshape(-1, nx), 1e-6, "dte/dx0")
+    if p.size:
+        assert_close_scaled(sens.dxf_dp, Jp[:nx], 1e-6, "dxf/dp")
+        assert_close_scaled(sens.event_time_dp, Jp[nx + 1:].reshape(-1, p.size), 1e-6,
+                            "dte/dp")
+
+
+@pytest.mark.parametrize(("model", "scenario", "spec"), SCENARIOS, ids=IDS)
+def test_flowmap_matches_simulate(model, scenario, spec):
+    system = build(model, spec)
+    x0 = _init(system, spec)
+    kw = run_kwargs(spec)
+    p = system.parameter_vector(kw.pop("params", None))
+    u = system.input_vector(kw.pop("inputs", None))
+    opts = options(spec)
+    traj = simulate(system, x0, params=p, inputs=u, options=opts, dense=False, **kw)
+    fm = FlowMap(system, options=opts, max_events=len(traj.events) + 1, **kw)
+    res = fm(x0, p, u)
+    assert [system.transitions[i].name for i in res.events] == [e.name for e in traj.events]
+    assert_close_scaled(res.final_state, traj.final_state, 1e-12, "final state")
+    assert_close_scaled(res.event_times, traj.event_times(), 1e-12, "event times")
