@@ -57,6 +57,9 @@ def test_energy_is_conserved(model, scenario, spec):
 
 @pytest.mark.parametrize(("model", "scenario", "spec"), SCENARIOS, ids=IDS)
 def test_sensitivities_match_central_differences(model, scenario, spec):
+    """Exact sensitivities of the end point and of every event time, checked along random
+    directions in the initial state and in the parameters (a wrong column shows in every
+    random direction, at a fraction of the cost of the full finite-difference Jacobian)."""
     system = build(model, spec)
     x0 = _init(system, spec)
     p = system.parameter_vector(spec.get("params"))
@@ -73,16 +76,18 @@ def test_sensitivities_match_central_differences(model, scenario, spec):
         return np.concatenate([tr.final_state, [tr.t_final], tr.event_times()])
 
     h = spec.get("fd_step", 2e-5)
-    Jx = central_difference(lambda x: end(x, p), x0, h)
-    Jp = central_difference(lambda pp: end(x0, pp), p, h) if p.size else np.zeros((0, 0))
-    nx = system.nx
-    assert_close_scaled(sens.dxf_dx0, Jx[:nx], 1e-6, "dxf/dx0")
-    assert_close_scaled(sens.dtf_dx0, Jx[nx], 1e-6, "dtf/dx0")
-    assert_close_scaled(sens.event_time_dx0, Jx[nx + 1:].reshape(-1, nx), 1e-6, "dte/dx0")
-    if p.size:
-        assert_close_scaled(sens.dxf_dp, Jp[:nx], 1e-6, "dxf/dp")
-        assert_close_scaled(sens.event_time_dp, Jp[nx + 1:].reshape(-1, p.size), 1e-6,
-                            "dte/dp")
+    rng = np.random.default_rng(7)
+    exact_x = np.vstack([sens.dxf_dx0, sens.dtf_dx0, sens.event_time_dx0])
+    exact_p = np.vstack([sens.dxf_dp, sens.dtf_dp, sens.event_time_dp])
+    for k in range(2):
+        v = rng.standard_normal(x0.size) * np.maximum(1.0, np.abs(x0))
+        fd = central_difference(lambda s: end(x0 + s[0] * v, p), np.zeros(1), h)[:, 0]
+        assert_close_scaled(exact_x @ v, fd, 1e-6, f"d(end)/dx0 along direction {k}")
+        if p.size:
+            w = rng.standard_normal(p.size) * np.maximum(spec.get("fd_param_floor", 1.0),
+                                                         np.abs(p))
+            fd = central_difference(lambda s: end(x0, p + s[0] * w), np.zeros(1), h)[:, 0]
+            assert_close_scaled(exact_p @ w, fd, 1e-6, f"d(end)/dp along direction {k}")
 
 
 @pytest.mark.parametrize(("model", "scenario", "spec"), SCENARIOS, ids=IDS)

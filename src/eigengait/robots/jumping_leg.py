@@ -33,13 +33,30 @@ Ground models, ``build(ground=...)``:
   (:func:`~eigengait.model.contact.constrained_dynamics`, both foot coordinates fixed),
   with contact force ``(F_t, F_n)`` on the foot. ``liftoff`` when ``F_n`` falls through
   zero ("the vertical projection of the force constraining the foot switches its sign").
-* ``"compliant"`` (section V-A1): one mode ``compliant`` with a spring-damper ground
-  (``k_g = 1e6 N/m``, ``d_g = 2e3 Ns/m``) and smooth Coulomb friction (``mu = 1``) at the
-  foot, :func:`~eigengait.model.contact.compliant_ground_force`. The events
-  ``touchdown`` (foot height falls through 0) and ``liftoff`` (rises through 0) only mark
-  the crossings (identity reset, same mode). The contact is stiff: integrate it with
-  ``SimOptions(method="rosenbrock")`` (the intended integrator); explicit Runge-Kutta
-  needs tiny steps while the foot is on the ground.
+* ``"compliant"`` (section V-A1): one mode ``compliant``, no events, with a spring-damper
+  ground (``k_g = 1e6 N/m``, ``d_g = 2e3 Ns/m``) and smooth Coulomb friction
+  (``mu = 1``) at the foot, :func:`~eigengait.model.contact.compliant_ground_force`. The
+  contact is stiff: integrate it with ``SimOptions(method="rosenbrock")`` (the intended
+  integrator; the scenarios say so with ``method``); explicit Runge-Kutta needs steps of
+  about 1e-5 s while the foot is on the ground.
+
+Limits of the rigid no-slip contact (properties of the model the paper specifies, not of
+the code; the compliant ground has neither):
+
+* At ``F_n = 0`` the no-slip stance usually still carries a tangential force ``F_t``
+  (the friction cone is violated shortly before liftoff), so the released foot's normal
+  acceleration ``-(J M^-1 J^T (F_t, 0))_z`` can point into the ground: the foot then dips
+  below the ground during the next flight (up to about 0.3 mm in ``rigid_drop``, 1 mm in
+  other drops) and touches down when it falls through zero again. To make this
+  deterministic the touchdown reset seats the foot 1 nm below the ground (a 1 nm shift
+  of the whole robot, energy change ``m g 1e-9 J``): after a liftoff the touchdown
+  guard starts at -1 nm instead of at +-1e-12 of drift and rounding, so a dip never
+  fires a spurious touchdown in one integrator and not in another.
+* If the leg swings fast at touchdown (undamped flight oscillation, ``c = 0``), the
+  stance force right after the plastic impact can be tensile (``F_n < 0``). The liftoff
+  guard only fires on a positive-to-negative crossing, so such a stance holds the foot
+  with tension until ``F_n`` has become positive and falls through zero again. Check
+  ``F_n >= 0`` over stance when this matters (the scenario ``rigid_drop`` is free of it).
 
 Outputs: ``energy`` (kinetic + gravity + SEA spring potentials, plus the ground spring
 potential on compliant ground), ``z`` (trunk height ``x_b2``), ``hip_x/z``, ``knee_x/z``,
@@ -111,26 +128,32 @@ OPTIONS = {"ground": ("rigid", "compliant")}
 DRAWING = [["hip", "knee", "foot"]]
 
 _L = 0.08
-# touchdown fires when the foot falls through -1 nm rather than exactly 0: after a liftoff
-# the foot starts at |z| ~ 1e-12 (constraint drift), and a foot that then moves down must
-# still produce a clean + to - crossing (otherwise it would tunnel through the ground)
-_TOUCHDOWN_TOL = 1e-9
-_DROP = {"x_b2": 2 * _L * math.cos(0.25) + 0.02, "q1": -0.25, "q2": 0.25}
-_BENT = {"theta1": -0.25, "theta2": 0.25}  # knee bent by 0.5 rad, along (1, -1)
+# The touchdown reset seats the foot this far below the ground (a 1 nm shift of the whole
+# robot), so that after a liftoff the touchdown guard deterministically starts negative
+# instead of at +-1e-12 of drift and rounding (see the docstring, "liftoff").
+_SEAT = 1e-9
+_BENT = 0.5  # knee bent by 1 rad along (1, -1), the paper's vertical eigenvector
+_DROP = {"x_b2": 2 * _L * math.cos(_BENT) + 0.02, "q1": -_BENT, "q2": _BENT}  # foot 2 cm up
+_THETA = {"theta1": -_BENT, "theta2": _BENT}  # spring rest = the initial leg configuration
 SCENARIOS = {
-    # leg swinging in the air while the whole robot falls freely; c = 0: energy conserved
+    # the leg swinging in the air: ten periods of its fast flight mode (about 29-32 Hz),
+    # three and a half of the slow one (about 10 Hz); g = 0 keeps the robot in the air
+    # and c = 0 makes the energy (kinetic + springs) a conserved quantity. (Longer runs
+    # exceed the default step limit of CasADi's erk at the zoo tests' rtol = 1e-13.)
     "flight_conservative": dict(
-        init={"x_b2": 3.0, "q1": 0.3, "q2": -0.2, "q1d": 0.0, "q2d": 2.0},
-        params={"c": 0.0}, inputs={}, mode="flight", t_final=0.6, conservative=True,
-        min_events=0, options={"ground": "rigid"}),
-    # 2 cm drop onto rigid ground with a bent leg: impact, spring rebound, hops
-    "rigid_drop": dict(init=dict(_DROP), params={}, inputs=dict(_BENT), mode="flight",
-                       t_final=0.5, conservative=False, min_events=3,
+        init={"x_b2": 0.5, "q1": 0.3, "q2": -0.2, "x_b2d": 0.1, "q2d": 2.0},
+        params={"c": 0.0, "g": 0.0}, inputs={"theta1": 0.1, "theta2": -0.1}, mode="flight",
+        t_final=0.35, conservative=True, min_events=0, options={"ground": "rigid"}),
+    # 2 cm drop onto rigid ground without SEA damping: the spring rebound lifts the leg
+    # off; touchdown, liftoff, touchdown, liftoff (the impacts dissipate)
+    "rigid_drop": dict(init=dict(_DROP), params={"c": 0.0}, inputs=dict(_THETA),
+                       mode="flight", t_final=0.7, conservative=False, min_events=4,
                        options={"ground": "rigid"}),
-    # the same drop onto the compliant ground (stiff: rosenbrock intended)
-    "compliant_drop": dict(init=dict(_DROP), params={}, inputs=dict(_BENT), mode="compliant",
-                           t_final=0.3, conservative=False, min_events=1,
-                           options={"ground": "compliant"}),
+    # the paper's 2 cm drop (section V-A1) onto the compliant ground, through the impact
+    "compliant_drop": dict(init=dict(_DROP), params={}, inputs=dict(_THETA),
+                           mode="compliant", t_final=0.1, conservative=False, min_events=0,
+                           options={"ground": "compliant"}, method="rosenbrock",
+                           reference_method="Radau"),
 }
 
 
@@ -157,7 +180,7 @@ def build(ground: str = "rigid") -> HybridSystem:
                          f"{ground!r}")
     b = HybridSystemBuilder(f"jumping_leg_{ground}", description=__doc__.splitlines()[0],
                             citation=CITATION)
-    qs = b.states("x_b1 x_b2 q1 q2", defaults=(0.0, _DROP["x_b2"], 0.0, 0.0),
+    qs = b.states("x_b1 x_b2 q1 q2", defaults=(0.0, 2 * _L + 0.02, 0.0, 0.0),
                   units=("m", "m", "rad", "rad"))
     qds = b.states("x_b1d x_b2d q1d q2d", units=("m/s", "m/s", "rad/s", "rad/s"))
     x_b1, x_b2, q1, q2 = qs
@@ -224,9 +247,8 @@ def build(ground: str = "rigid") -> HybridSystem:
         b.mode("stance", flow=[qd, qdd_st, 0],
                outputs={"F_t": lam[0], "F_n": lam[1], "slip": foot[0] - x_foot})
         qd_plus = impact_map(M, J, qd)
-        b.transition("touchdown", "flight", "stance", guard=foot[1] + _TOUCHDOWN_TOL,
-                     direction="falling",
-                     reset=[q, qd_plus, foot[0]])
+        b.transition("touchdown", "flight", "stance", guard=foot[1], direction="falling",
+                     reset=[x_b1, x_b2 - foot[1] - _SEAT, q1, q2, qd_plus, foot[0]])
         b.transition("liftoff", "stance", "flight", guard=lam[1], direction="falling")
         b.output("energy", energy)
         b.output("slip", zero)

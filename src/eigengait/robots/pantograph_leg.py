@@ -11,7 +11,8 @@ the tip of the foot is pinned to the ground, so ``q = (q1, q2)`` is minimal. Seg
 trunk is a point mass ``m_t`` at the hip. Angles are absolute from the downward vertical
 (counter-clockwise positive) since the trunk does not rotate.
 
-Phase structure: one mode, ``stance``, as for :mod:`eigengait.robots.two_segment_leg`:
+Phase structure: one mode, ``stance``, with the section event ``bottom`` (identity reset,
+trunk at its lowest point), as for :mod:`eigengait.robots.two_segment_leg`:
 the paper's modal analysis and its simulation (section V-A, Fig. 4: "the full dynamics
 (1)" in the minimal coordinates ``q``) are of the leg with the foot on the ground and the
 trunk moving. The pin is bilateral; the ground force ``F_n`` is an output and may become
@@ -56,9 +57,9 @@ ASSUMPTIONS (the paper is silent)
   values that put the equilibrium of case 1 at ``z = (0, 30 deg)``
   (:func:`spring_rest_for_equilibrium`: ``theta = (-18.88, 18.88) deg``, i.e. gravity
   bends the knee by 22 deg from the spring rest; without gravity ``theta = W (0, 30
-  deg)``). Case 2 uses the same ``theta`` (only ``alpha``
-  differs between the cases), so its equilibrium is off the mode. ``theta`` lies on
-  ``z1 = 0``, so the invariance of the radial mode does not depend on this choice;
+  deg)``). Case 2 uses the same ``theta`` (only ``alpha`` differs between the cases), so
+  its equilibrium is off the mode (z = (-2.4, 27.6) deg). ``theta`` lies on ``z1 = 0``,
+  so the invariance of the radial mode does not depend on this choice;
 * gravity on by default (section V-A: "even in the presence of ... gravitational
   effects"), ``g = 9.81 m/s^2``; option ``gravity=False`` removes it.
 """
@@ -66,6 +67,7 @@ ASSUMPTIONS (the paper is silent)
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import casadi as ca
 import numpy as np
@@ -95,7 +97,7 @@ def alpha_eq21(beta: float) -> float:
     return beta / (2 - beta)
 
 
-def modal_matrix_eq22(beta):
+def modal_matrix_eq22(beta: float | ca.SX) -> np.ndarray | ca.SX:
     """Constant eigenvectors, eq. 22, ``W = [[1, beta/(beta - 2)], [1, 1]]`` (columns:
     polar mode, radial mode; not normalised). Works for floats (numpy) and SX."""
     if isinstance(beta, ca.SX):
@@ -139,7 +141,6 @@ _DOCS = {"m_t": "trunk mass (point mass at the hip, no rotation)", "m1": "thigh 
 
 Z_EQ = (0.0, math.radians(30.0))  # equilibrium in modal coordinates (polar, radial), V-A
 OPTIONS = {"case": (1, 2), "gravity": (True, False)}
-_VA = section_va_parameters(1)
 REFERENCE = {
     "m3": {"value": 0.1, "unit": "kg", "tolerance": 1e-12,
            "source": "eq. 24 with the values of section V-A"},
@@ -152,14 +153,16 @@ REFERENCE = {
 }
 DRAWING = [["hip", "knee", "ankle", "foot"]]
 
-# section V-A: on the radial mode, 15 deg below the 30 deg rest, z1 = 0, at rest
+# section V-A: on the radial mode, 15 deg below the 30 deg equilibrium, z1 = 0, at rest
 _RADIAL_INIT = dict(zip(("q1", "q2"), modal_matrix_eq22(1.0) @ np.radians([0.0, 15.0]),
                         strict=True))
-SCENARIOS = {  # radial period about 0.33 s (case 1): ten periods
+# radial period about 0.33 s (case 1): ten periods, one bottom event each. fd_step: the inertias
+# are about 2e-4 kg m^2, so the default finite-difference step 2e-5 would be a 10 % change
+SCENARIOS = {
     "va_case1": dict(init=dict(_RADIAL_INIT), t_final=3.3, conservative=True,
-                     min_events=0, options={"case": 1}),
+                     min_events=9, options={"case": 1}, fd_step=1e-6),
     "va_case2": dict(init=dict(_RADIAL_INIT), t_final=3.3, conservative=True,
-                     min_events=0, options={"case": 2}),
+                     min_events=10, options={"case": 2}, fd_step=1e-6),
 }
 
 
@@ -215,7 +218,7 @@ def _multibody(q: ca.SX, qd: ca.SX, p: dict, g) -> PlanarMultibody:
     return mb
 
 
-def spring_rest_for_equilibrium(z_eq=Z_EQ, *, gravity: bool = True,
+def spring_rest_for_equilibrium(z_eq: Sequence[float] = Z_EQ, *, gravity: bool = True,
                                 case: int = 1) -> tuple[float, float]:
     """Spring rest positions ``theta`` (rad) that make ``q* = W z_eq`` (eq. 22) a static
     equilibrium of eq. (1) with the parameters of section V-A.

@@ -62,12 +62,25 @@ ASSUMPTIONS (the paper is silent)
   guard is then negative and fires only on the next downward crossing.
 * Simultaneous events (the symmetric gaits of the paper touch down and lift off with both
   legs at once) are resolved in sequence through a single-support phase of about
-  ``1e-9 s``: the guards of the single-support modes are shifted by ``EPS_TOUCHDOWN`` and
-  ``EPS_LIFTOFF`` so that the second event of a simultaneous pair is a clean crossing.
-  The energy error this causes is about ``k_r (r0 - r) EPS_TOUCHDOWN``, below 1e-7 J.
+  ``1e-9 s``: the guards of the single-support modes are shifted by ``EPS_TOUCHDOWN``
+  and ``EPS_LIFTOFF`` (``EPS_LENGTH``) so that the second event of a simultaneous pair is
+  a clean crossing. The energy error this causes is about ``k_r (r0 - r) EPS_TOUCHDOWN``,
+  below 1e-7 J.
 * No damping and no actuation (``u_p = 0``); a controller adds ``H(x_b)^T u_p``.
 * Default foot anchors are ``-+a`` with the default ``a`` (states have numeric defaults);
   the default state is the double-support equilibrium.
+
+Notes on the printed equations
+------------------------------
+* Eq. 11 as printed is the spring torque acting on the trunk, ``-dU_k/dphi = I_b phidd``;
+  the pitch equation above it writes it with ``+`` on the left-hand side.
+* The vertical modal dynamics of section III-C read ``zdd = -g - 2 k_r (z - r0)/m`` (the
+  paper prints ``+ 2 k_r (z - r0)/m``, a sign slip: that would be unstable).
+
+``system.mechanics`` is the double-support mechanics (``q = (x, z, phi)``,
+``M = diag(m, m, I_b)``, ``U_e`` = eq. 10 through ``h``, ``U_g = m g z``, points and the
+task map ``p``); its potential depends on the anchor states ``x_foot_h``, ``x_foot_f``,
+which the modal layers hold fixed.
 """
 
 from __future__ import annotations
@@ -100,7 +113,8 @@ REFERENCE = {
 OPTIONS = {"liftoff": ("force", "length")}
 
 EPS_TOUCHDOWN = 1e-9  # m, shift of the touchdown guards in single support (see ASSUMPTIONS)
-EPS_LIFTOFF = 1e-7  # N, shift of the liftoff guards in single support
+EPS_LIFTOFF = 1e-7  # N, shift of the single-support liftoff guards
+EPS_LENGTH = 1e-9  # m, the same for liftoff="length"
 
 _TABLE_I = {"m": 4.3, "I_b": 0.1, "k_alpha": 10.0, "k_r": 650.0, "a": 0.165, "r0": 0.21}
 _G = 9.81
@@ -235,7 +249,8 @@ def _build(liftoff: str) -> HybridSystem:
                      reset=td_reset(j))
     for j in ("h", "f"):
         o = other[j]
-        b.transition(f"liftoff_{j}", single[j], "flight", guard=lo_guard(j) + EPS_LIFTOFF)
+        eps = EPS_LIFTOFF if liftoff == "force" else EPS_LENGTH
+        b.transition(f"liftoff_{j}", single[j], "flight", guard=lo_guard(j) + eps)
         b.transition(f"touchdown_{o}", single[j], "double",
                      guard=td_guard(o) + EPS_TOUCHDOWN, reset=td_reset(o))
     b.transition("apex", "flight", "flight", guard=zd)
@@ -284,7 +299,8 @@ def equilibrium(**params: float) -> dict[str, float]:
     xe[idx] = q
     forces = {n: float(sys.output_function(n, "double")(0.0, xe, p, sys.input_vector()))
               for n in ("F_z_h", "F_z_f")}
-    return {"x": float(q[0]), "z": float(q[1]), "phi": float(q[2]), "x_foot_h": -a, "x_foot_f": a, **forces}
+    return {"x": float(q[0]), "z": float(q[1]), "phi": float(q[2]), "x_foot_h": -a,
+            "x_foot_f": a, **forces}
 
 
 __all__ = ["CITATION", "OPTIONS", "REFERENCE", "SCENARIOS", "build", "equilibrium",

@@ -10,7 +10,8 @@ degrees of freedom", "very high inertia"), so ``q1`` and ``q2`` are the absolute
 thigh and shank from the downward vertical (counter-clockwise positive, foot ahead of the
 hip for positive angles).
 
-Phase structure: one mode, ``stance``. The paper's analysis (and its only simulation,
+Phase structure: one mode, ``stance``, and one section event ``bottom`` (identity reset,
+trunk at its lowest point). The paper's analysis (and its only simulation,
 section V-A) is of the leg in stance: the point foot is pinned to the ground, so
 ``q = (q1, q2)`` is a minimal set of coordinates and the trunk moves with the leg. That is
 the system whose inertia matrix is eq. 9 (the trunk mass appears in it only because the
@@ -97,10 +98,10 @@ _RADIAL_INIT = dict(zip(("q1", "q2"), MODAL_MATRIX_EQ12 @ np.radians([15.0, 0.0]
 SCENARIOS = {
     # matched leg on the radial mode: period about 0.26 s, so about ten periods
     "radial_matched": dict(init=dict(_RADIAL_INIT), params={"m_l": 0.0}, t_final=2.6,
-                           conservative=True, min_events=0),
+                           conservative=True, min_events=9),
     # default leg, both modes excited (periods about 0.21 s and 0.35 s)
     "coupled": dict(init={"q1": -0.2, "q2": 0.9, "q1d": 1.0}, t_final=3.0,
-                    conservative=True, min_events=0),
+                    conservative=True, min_events=10),
 }
 
 
@@ -171,6 +172,10 @@ def add_pinned_stance(b: HybridSystemBuilder, mb: PlanarMultibody, U_e: ca.SX, g
     ``M(q) qdd + C(q, qd) qd + dU_g/dq = -dU_e/dq`` (eigenmodes paper eq. 1-2). The ground
     force on the leg is the momentum balance ``F = m (J_c qdd + Jd_c qd) + m g e_z`` of
     the centre of mass ``c``. ``modal_matrix`` ``W`` gives the outputs ``z = W^-1 q``.
+    The transition ``bottom`` (stance to stance, identity reset) marks the trunk's lowest
+    points (vertical hip velocity rising through zero, maximal leg compression on the
+    radial mode): a Poincare section. (Not the apex: runs that start at rest at the top
+    would then have an event at ``t = 0`` for some perturbations of the start.)
     """
     q, qd = mb.q, mb.qd
     M = mb.mass_matrix()
@@ -180,7 +185,10 @@ def add_pinned_stance(b: HybridSystemBuilder, mb: PlanarMultibody, U_e: ca.SX, g
     J_c = ca.jacobian(mb.com_position(), q)
     F = m * (J_c @ qdd + ca.jtimes(J_c @ qd, q, qd)) + ca.vertcat(0, m * g)
     z = ca.solve(modal_matrix, q)
+    hip_zd = ca.jacobian(mb.points["hip"][1], q) @ qd
     b.mode("stance", flow=ca.vertcat(qd, qdd))
+    # a Poincare section (identity reset): the trunk at its lowest point
+    b.transition("bottom", "stance", "stance", guard=hip_zd, direction="rising")
     b.output("energy", 0.5 * qd.T @ M @ qd + U_e + U_g)
     for name, pos in mb.points.items():
         b.output(f"{name}_x", pos[0])

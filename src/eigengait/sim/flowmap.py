@@ -104,7 +104,7 @@ class FlowMap:
         resets = [ca.Function(f"reset{i}", [sys.t, sys.x, sys.p, sys.u], [tr.reset])
                   for i, tr in enumerate(sys.transitions)]
         identity = ca.Function("identity", [sys.t, sys.x, sys.p, sys.u], [sys.x])
-        reset = ca.Function.conditional("reset", resets, identity)
+        reset = ca.Function.conditional("reset", resets, identity) if resets else None
         # next mode as a function of the event index: stop/terminal/no event -> done (nm)
         e = ca.SX.sym("e")
         nxt = ca.SX(nm)
@@ -124,7 +124,7 @@ class FlowMap:
         for _ in range(self.max_events + 1):
             xe, dt, ev = segment(mode, x, p, u, t, self.horizon - t)
             t = t + dt
-            x = reset(ev, t, xe, p, u)
+            x = reset(ev, t, xe, p, u) if reset is not None else xe
             mode, hit = next_mode(ev)
             reached = ca.fmax(reached, hit)
             ev_log.append(ev)

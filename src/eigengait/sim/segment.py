@@ -18,8 +18,9 @@ while ``a = 1``. The CasADi ``transition`` of a guard event sets ``a = 0`` (froz
 dynamics, no further events) and records the event index. A guard that is not clearly
 positive at the start of the mode is armed by an extra "arming" event when it rises
 above ``SimOptions.arm_threshold``, so CasADi's positive-to-negative rule holds also for
-guards that sit at zero after a reset (a section that has just fired). So a single integrator call returns exactly the pre-event
-state, the event time and which event it was, with sensitivities. The reset map is
+guards that sit at zero after a reset (a section that has just fired). So a single
+integrator call returns exactly the pre-event state, the event time and which event it
+was, with sensitivities. The reset map is
 applied outside (by :mod:`eigengait.sim.simulate` or :mod:`eigengait.sim.flowmap`).
 """
 

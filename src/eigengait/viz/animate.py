@@ -32,14 +32,22 @@ AX_MIN = (2.4, 1.2)  # smallest drawing area in inches
 
 
 def registered_drawing(system: HybridSystem) -> list[list[str]] | None:
-    """The ``DRAWING`` polylines of the zoo module named like ``system``, or ``None`` if
-    the model is not in the zoo or its module has no drawing."""
+    """The ``DRAWING`` polylines of the zoo module of ``system``, or ``None`` if the model
+    is not in the zoo or its module has no drawing. The module is the zoo entry named like
+    the system, or else the longest zoo name that prefixes it followed by ``_`` (a model
+    variant built with options, e.g. ``jumping_leg_rigid``)."""
     from eigengait import robots
 
-    if system.name not in robots.names():
-        return None
+    zoo = robots.names()
+    if system.name in zoo:
+        name = system.name
+    else:
+        prefixes = [n for n in zoo if system.name.startswith(f"{n}_")]
+        if not prefixes:
+            return None
+        name = max(prefixes, key=len)
     try:
-        module = robots._module(system.name)
+        module = robots._module(name)
     except Exception:  # a zoo module that fails to import simply has no drawing
         return None
     drawing = getattr(module, "DRAWING", None)
@@ -53,14 +61,15 @@ def point_names(system: HybridSystem) -> list[str]:
     return [n[:-2] for n in outputs if n.endswith("_x") and f"{n[:-2]}_z" in outputs]
 
 
-def frame_indices(t: np.ndarray, *, fps: float, max_frames: int) -> tuple[np.ndarray, np.ndarray]:
-    """Frame times, shape ``(F,)``, uniform on ``[t[0], t[-1]]`` with ``F = min(max_frames,
-    duration * fps + 1)`` (at least 2), and the index into ``t`` of the latest sample at or
-    before each frame time, shape ``(F,)``."""
+def frame_indices(t: np.ndarray, *, fps: float, max_frames: int,
+                  min_frames: int = 30) -> tuple[np.ndarray, np.ndarray]:
+    """Frame times, shape ``(F,)``, uniform on ``[t[0], t[-1]]`` with ``F = duration * fps
+    + 1`` clipped to ``[min(min_frames, max_frames), max_frames]``, and the index into ``t``
+    of the latest sample at or before each frame time, shape ``(F,)``."""
     t = np.asarray(t, dtype=float)
     duration = float(t[-1] - t[0])
-    n = int(min(max_frames, max(2, round(duration * fps) + 1)))
-    times = np.linspace(t[0], t[-1], n)
+    n = int(np.clip(round(duration * fps) + 1, min(min_frames, max_frames), max_frames))
+    times = np.linspace(t[0], t[-1], max(n, 2))
     idx = np.clip(np.searchsorted(t, times, side="right") - 1, 0, len(t) - 1)
     return times, idx
 
@@ -94,9 +103,10 @@ def animate_trajectory(traj: Trajectory, path: str | Path, *, fps: float = 20,
     path:
         Output file; must end in ``.gif``.
     fps:
-        Frames per second of real time, and of the GIF. When ``duration * fps`` exceeds
-        ``max_frames`` the frames are spread over the whole run, so the GIF plays faster
-        than real time (the time stamp in each frame shows the simulated time).
+        Frames per second of real time, and of the GIF. The frame count ``F = duration *
+        fps + 1`` is clipped to ``[min(30, max_frames), max_frames]``, so a long run plays
+        faster and a short one slower than real time (each frame shows the simulated
+        time).
     max_frames:
         Upper bound on the number of frames ``F``.
     drawing:

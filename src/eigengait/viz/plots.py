@@ -93,7 +93,8 @@ def plot_trajectory(traj: Trajectory, path: str | Path | None = None, *,
     -------
     matplotlib.figure.Figure
         ``n_panels = len(states) (+1 for energy)`` axes on a grid of at most two columns;
-        the figure is ``PANEL_WIDTH * ncols`` by ``PANEL_HEIGHT * nrows + 0.9`` inches.
+        the figure is ``PANEL_WIDTH * ncols`` inches wide and ``PANEL_HEIGHT * nrows`` plus
+        about one inch (title, legend, axis label) high.
     """
     system = traj.system
     names = list(system.state_names if states is None else states)
@@ -106,11 +107,19 @@ def plot_trajectory(traj: Trajectory, path: str | Path | None = None, *,
     panels = [*names, *(["energy"] if energy is not None else [])]
     ncols = 1 if len(panels) <= 3 else 2
     nrows = math.ceil(len(panels) / ncols)
-    fig = new_figure(PANEL_WIDTH * ncols, PANEL_HEIGHT * nrows + 0.9)
-    axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False).ravel()
     runs = mode_runs(traj)
-    modes = list(dict.fromkeys(system.mode_names))
+    visited = {mode for mode, _, _ in runs}
+    modes = list(system.mode_names)  # colour by declaration order, list the visited ones
     event_names = list(dict.fromkeys(e.name for e in traj.events))
+    handles = [Patch(color=_MODE_COLORS[i % len(_MODE_COLORS)], label=f"mode {m}")
+               for i, m in enumerate(modes) if len(modes) > 1 and m in visited]
+    handles += [Line2D([], [], color=_EVENT_COLORS[i % len(_EVENT_COLORS)], ls="--",
+                       label=name) for i, name in enumerate(event_names)]
+    legend_cols = min(len(handles), 5 if ncols == 2 else 3) or 1
+    header = 0.4 + 0.22 * math.ceil(len(handles) / legend_cols)  # title + legend, inches
+    fig = new_figure(PANEL_WIDTH * ncols, PANEL_HEIGHT * nrows + header + 0.5)
+    height = fig.get_figheight()
+    axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False).ravel()
     units = dict(zip(system.state_names, system.state_units, strict=False))
     for ax, panel in zip(axes, panels, strict=False):
         if len(modes) > 1:
@@ -136,15 +145,11 @@ def plot_trajectory(traj: Trajectory, path: str | Path | None = None, *,
     for ax in axes[max(0, len(panels) - ncols):len(panels)]:
         ax.set_xlabel("t [s]")
         ax.xaxis.set_tick_params(labelbottom=True)
-    handles = [Patch(color=_MODE_COLORS[i % len(_MODE_COLORS)], label=f"mode {m}")
-               for i, m in enumerate(modes) if len(modes) > 1]
-    handles += [Line2D([], [], color=_EVENT_COLORS[i % len(_EVENT_COLORS)], ls="--",
-                       label=name) for i, name in enumerate(event_names)]
     if handles:
-        fig.legend(handles=handles, loc="upper center", ncol=min(len(handles), 6),
-                   fontsize=8, frameon=False, bbox_to_anchor=(0.5, 1 - 0.32 / fig.get_figheight()))
-    fig.suptitle(title or _default_title(traj), fontsize=10, y=1 - 0.08 / fig.get_figheight())
-    fig.subplots_adjust(top=1 - 0.62 / fig.get_figheight(), bottom=0.5 / fig.get_figheight(),
+        fig.legend(handles=handles, loc="upper center", ncol=legend_cols, fontsize=8,
+                   frameon=False, bbox_to_anchor=(0.5, 1 - 0.3 / height))
+    fig.suptitle(title or _default_title(traj), fontsize=10, y=1 - 0.08 / height)
+    fig.subplots_adjust(top=1 - (header + 0.05) / height, bottom=0.5 / height,
                         left=0.1 if ncols == 2 else 0.14, right=0.98, hspace=0.25, wspace=0.3)
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,235 @@
+"""``eigengait demo``: flagship simulations of the model zoo with figures and animations.
+
+Every zoo model's ``SCENARIOS`` are run (``--quick``: the first scenario of the three
+flagship models only, with short animations). Each run writes a PNG of its states against
+time and a GIF animation; ``index.html`` shows them with a table of every run (model,
+scenario, status, events, final time, energy drift, checks) and ``summary.json`` holds the
+same table as data. A model whose module fails to import, or a run that fails, is listed
+with its reason and the demo goes on.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import time
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from eigengait import __version__
+from eigengait.errors import SimulationError
+
+FLAGSHIP = ("slip", "compass_gait", "bouncing_ball")  # shown first, and the --quick set
+MAX_FRAMES, QUICK_FRAMES = 120, 30
+DRIFT_TOL = 1e-6  # relative energy drift allowed in a conservative scenario
+
+
+def demo_plan(*, quick: bool = False, models: Sequence[str] | None = None
+              ) -> tuple[list[tuple[str, str, dict]], list[dict]]:
+    """The runs ``(model, scenario, spec)`` and the skipped models ``{"model", "reason"}``
+    (unknown names, modules that fail to import, modules without ``SCENARIOS``)."""
+    from eigengait import robots
+    from eigengait.cli.main import ModelLoadError, load_module
+
+    zoo = robots.names()
+    if models is None:
+        chosen = [m for m in FLAGSHIP if m in zoo]
+        if not quick:
+            chosen += [m for m in zoo if m not in FLAGSHIP]
+    else:
+        chosen = list(models)
+    runs, skipped = [], []
+    for name in chosen:
+        try:
+            module = load_module(name)
+        except (ModelLoadError, ValueError) as err:
+            skipped.append({"model": name, "reason": str(err)})
+            continue
+        scenarios = dict(getattr(module, "SCENARIOS", {}) or {})
+        if not scenarios:
+            skipped.append({"model": name, "reason": "the module defines no SCENARIOS"})
+            continue
+        items = list(scenarios.items())
+        if quick:
+            items = items[:1]
+        runs += [(name, scen, dict(spec)) for scen, spec in items]
+    return runs, skipped
+
+
+def run_demo(out: str | Path, *, quick: bool = False, models: Sequence[str] | None = None,
+             progress: bool = True) -> dict:
+    """Run the demo into the directory ``out``; returns the summary (also written to
+    ``out/summary.json``, with ``out/index.html``)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    plan, skipped = demo_plan(quick=quick, models=models)
+    cache: dict = {}
+    runs = []
+    bar = tqdm(plan, desc="eigengait demo", unit="run", disable=not progress, leave=True)
+    for name, scen, spec in bar:
+        bar.set_postfix_str(f"{name}/{scen}")
+        runs.append(_run_one(out, name, scen, spec, cache,
+                             QUICK_FRAMES if quick else MAX_FRAMES))
+    bar.close()
+    summary = {"eigengait_version": __version__, "quick": quick, "out": str(out),
+               "runs": runs, "skipped": skipped,
+               "ok": sum(r["error"] is None for r in runs),
+               "failed": sum(r["error"] is not None for r in runs),
+               "wall_time": time.perf_counter() - start}
+    from eigengait.cli.main import jsonable
+
+    (out / "summary.json").write_text(json.dumps(jsonable(summary), indent=1,
+                                                 allow_nan=False))
+    (out / "index.html").write_text(render_index(summary))
+    return summary
+
+
+def _system(name: str, options: Mapping, cache: dict):
+    from eigengait import robots
+    from eigengait.cli.main import ModelLoadError
+
+    key = (name, tuple(sorted(options.items())))
+    if key not in cache:
+        try:
+            cache[key] = robots.get(name, **options)
+        except ValueError:
+            raise
+        except Exception as err:
+            raise ModelLoadError(f"model {name!r} failed to build: {type(err).__name__}: "
+                                 f"{err}") from err
+    return cache[key]
+
+
+def _run_one(out: Path, name: str, scen: str, spec: dict, cache: dict, frames: int) -> dict:
+    """One scenario: simulate, check, plot and animate; never raises."""
+    from eigengait.cli.main import load_module
+    from eigengait.sim import SimOptions, simulate
+    from eigengait.viz import animate_trajectory, plot_trajectory
+    from eigengait.viz.plots import energy_samples
+
+    row: dict[str, Any] = {"model": name, "scenario": scen, "status": None, "events": 0,
+                           "event_counts": {}, "t_final": None, "energy_initial": None,
+                           "energy_drift": None, "conservative": bool(spec.get("conservative")),
+                           "checks": [], "png": None, "gif": None, "error": None,
+                           "wall_time": None}
+    t0 = time.perf_counter()
+    traj = None
+    try:
+        system = _system(name, spec.get("options", {}) or {}, cache)
+        kw = {k: spec[k] for k in ("params", "inputs", "mode", "t_final", "until", "t_max")
+              if k in spec}
+        opts = SimOptions(method=spec.get("method", "erk"))
+        traj = simulate(system, spec.get("init"), options=opts, **kw)
+    except SimulationError as err:
+        row["error"] = f"SimulationError ({err.status}): {err}"
+        traj = err.partial
+    except Exception as err:  # keep going: the demo reports every failure in the table
+        row["error"] = f"{type(err).__name__}: {err}"
+    if traj is not None:
+        row.update(status=traj.status, events=len(traj.events), t_final=traj.t_final,
+                   event_counts=dict(Counter(e.name for e in traj.events)))
+        energy = energy_samples(traj)
+        if energy is not None and energy.size:
+            row["energy_initial"] = float(energy[0])
+            row["energy_drift"] = float(abs(energy - energy[0]).max()
+                                        / max(abs(energy[0]), 1e-12))
+        row["checks"] = _checks(row, spec)
+        stem = f"{name}-{scen}"
+        try:
+            plot_trajectory(traj, out / f"{stem}.png", title=f"{name} / {scen}: "
+                            f"{traj.status}, {len(traj.events)} events")
+            row["png"] = f"{stem}.png"
+            drawing = getattr(load_module(name), "DRAWING", None)
+            animate_trajectory(traj, out / f"{stem}.gif", max_frames=frames, drawing=drawing)
+            row["gif"] = f"{stem}.gif"
+        except Exception as err:
+            row["error"] = row["error"] or f"drawing failed: {type(err).__name__}: {err}"
+    row["wall_time"] = time.perf_counter() - t0
+    return row
+
+
+def _checks(row: dict, spec: dict) -> list[str]:
+    """Problems with a finished run against its scenario's declared expectations."""
+    problems = []
+    if row["events"] < spec.get("min_events", 0):
+        problems.append(f"expected at least {spec['min_events']} events, got {row['events']}")
+    drift = row["energy_drift"]
+    if spec.get("conservative") and drift is not None and drift > DRIFT_TOL:
+        problems.append(f"energy drift {drift:.2g} > {DRIFT_TOL:g} in a conservative run")
+    return problems
+
+
+def _fmt(value: Any, spec: str = ".4g") -> str:
+    return "" if value is None else format(value, spec)
+
+
+def render_index(summary: Mapping) -> str:
+    """The static HTML page of a demo summary (figures and animations are relative links)."""
+    esc = html.escape
+    rows = []
+    for r in summary["runs"]:
+        counts = ", ".join(f"{k} x{v}" for k, v in r["event_counts"].items())
+        check = "ok" if not r["checks"] and not r["error"] else "; ".join(
+            [*r["checks"], *([r["error"]] if r["error"] else [])])
+        drift = _fmt(r["energy_drift"], ".2e")
+        if drift and not r["conservative"]:
+            drift += " (dissipative)"
+        rows.append(
+            f"<tr class='{'bad' if check != 'ok' else 'good'}'><td>{esc(r['model'])}</td>"
+            f"<td>{esc(r['scenario'])}</td><td>{esc(str(r['status']))}</td>"
+            f"<td>{r['events']}</td><td>{esc(counts)}</td><td>{_fmt(r['t_final'])}</td>"
+            f"<td>{_fmt(r['energy_initial'], '.6g')}</td><td>{esc(drift)}</td>"
+            f"<td>{esc(check)}</td><td>{_fmt(r['wall_time'], '.2f')}</td></tr>")
+    figures = []
+    for r in summary["runs"]:
+        media = "".join(f"<a href='{esc(f)}'><img src='{esc(f)}' alt='{esc(f)}'></a>"
+                        for f in (r["png"], r["gif"]) if f)
+        if media:
+            figures.append(f"<section><h3>{esc(r['model'])} / {esc(r['scenario'])}</h3>"
+                           f"<div class='media'>{media}</div></section>")
+    skipped = "".join(f"<li><b>{esc(s['model'])}</b>: {esc(s['reason'])}</li>"
+                      for s in summary["skipped"])
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>eigengait demo</title>
+<style>
+body {{ font-family: sans-serif; margin: 1.5em; color: #222; }}
+table {{ border-collapse: collapse; font-size: 0.9em; }}
+th, td {{ border: 1px solid #ccc; padding: 0.25em 0.5em; text-align: left; }}
+th {{ background: #eef; }} tr.bad td {{ background: #fde8e8; }}
+.media img {{ max-width: 48%; vertical-align: top; margin: 0.2em; border: 1px solid #ddd; }}
+</style></head><body>
+<h1>eigengait demo</h1>
+<p>eigengait {esc(summary['eigengait_version'])}{' (quick)' if summary['quick'] else ''}:
+{summary['ok']} runs finished, {summary['failed']} failed, {len(summary['skipped'])} models
+skipped, {summary['wall_time']:.1f} s. Energy drift is max |E(t) - E(0)| / |E(0)| along the
+run; it is a check only for conservative scenarios. Data: <a href="summary.json">summary.json</a>.
+</p>
+<table><thead><tr><th>model</th><th>scenario</th><th>status</th><th>events</th>
+<th>event counts</th><th>final time [s]</th><th>E(0)</th><th>energy drift</th>
+<th>checks</th><th>wall time [s]</th></tr></thead>
+<tbody>{''.join(rows)}</tbody></table>
+{f'<h2>Skipped models</h2><ul>{skipped}</ul>' if skipped else ''}
+<h2>Figures and animations</h2>
+{''.join(figures)}
+</body></html>
+"""
+
+
+def demo_text(summary: Mapping) -> str:
+    """Plain-text report of a demo summary (one line per run)."""
+    lines = [f"eigengait demo: {summary['ok']} runs ok, {summary['failed']} failed, "
+             f"{len(summary['skipped'])} models skipped ({summary['wall_time']:.1f} s)"]
+    for r in summary["runs"]:
+        state = "ok" if not r["checks"] and not r["error"] else "; ".join(
+            [*r["checks"], *([r["error"]] if r["error"] else [])])
+        lines.append(f"  {r['model']}/{r['scenario']}: {r['status']}, {r['events']} events, "
+                     f"t_final {_fmt(r['t_final'])}, drift {_fmt(r['energy_drift'], '.2e')}"
+                     f" - {state}")
+    lines += [f"  skipped {s['model']}: {s['reason']}" for s in summary["skipped"]]
+    lines.append(f"wrote {Path(summary['out']) / 'index.html'}")
+    return "\n".join(lines)

@@ -1,0 +1,326 @@
+"""The ``eigengait`` command line, run in-process through ``main(argv)`` (plus one
+subprocess run of the real entry point): JSON contents, exit codes and error lines."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import types
+
+import numpy as np
+import pytest
+
+from eigengait import robots
+from eigengait.cli.main import main, parse_assignments
+from eigengait.errors import ModelError
+from eigengait.robots import bouncing_ball
+
+SLIP_APEX = ["simulate", "slip", "--init", "y=1,vx=5", "--until", "apex"]
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def run_json(capsys, *argv: str) -> tuple[int, dict, str]:
+    code, out, err = run(capsys, *argv, "--json")
+    return code, json.loads(out), err
+
+
+def assert_one_error_line(err: str, *fragments: str) -> None:
+    lines = [ln for ln in err.splitlines() if ln.startswith("eigengait: error:")]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    for frag in fragments:
+        assert frag in lines[0], lines[0]
+
+
+@pytest.fixture
+def fake_models(monkeypatch):
+    """Register a broken zoo entry and a model with build options (the bouncing ball)."""
+    fake = types.ModuleType("eigengait_test_fake_robot")
+    fake.__doc__ = "A fake robot with options.\n\nMore text."
+    fake.OPTIONS = {"ground": ("rigid", "compliant"), "gravity": (True, False)}
+    fake.SCENARIOS = {}
+    fake.calls = []
+
+    def build(**options):
+        fake.calls.append(options)
+        return bouncing_ball.build()
+
+    fake.build = build
+    monkeypatch.setitem(sys.modules, "eigengait_test_fake_robot", fake)
+    monkeypatch.setitem(robots._REGISTRY, "fake_robot", "eigengait_test_fake_robot")
+    monkeypatch.setitem(robots._REGISTRY, "broken_robot", "eigengait.robots._no_such_module")
+    return fake
+
+
+# -- models and model show ---------------------------------------------------------------
+def test_models_lists_the_zoo_and_reports_import_failures(capsys, fake_models):
+    code, doc, _ = run_json(capsys, "models")
+    assert code == 0
+    rows = {r["name"]: r for r in doc["models"]}
+    assert list(rows) == robots.names()
+    assert rows["slip"]["available"] is True
+    assert rows["slip"]["summary"].startswith("Spring-loaded inverted pendulum")
+    assert rows["broken_robot"]["available"] is False
+    assert "_no_such_module" in rows["broken_robot"]["error"]
+    assert "broken_robot" in doc["unavailable"]
+    assert rows["fake_robot"]["summary"] == "A fake robot with options."
+    code, out, _ = run(capsys, "models")
+    assert code == 0 and "broken_robot" in out and "unavailable" in out
+
+
+def test_model_show_slip(capsys):
+    code, doc, _ = run_json(capsys, "model", "show", "slip")
+    assert code == 0
+    params = {p["name"]: p for p in doc["parameters"]}
+    assert params["k"] == {"name": "k", "default": 20000.0, "unit": "N/m",
+                           "doc": "leg stiffness"}
+    states = {s["name"]: s for s in doc["states"]}
+    assert states["vx"]["default"] == 5.0 and states["vx"]["unit"] == "m/s"
+    assert {"name": "touchdown", "source": "flight", "target": "stance",
+            "direction": "falling"} in doc["events"]
+    assert {"name": "fall", "source": "stance", "target": None,
+            "direction": "falling"} in doc["events"]
+    outputs = {o["name"]: o for o in doc["outputs"]}
+    assert "energy" in outputs and outputs["F_leg"]["modes"] == ["flight", "stance"]
+    assert [m["name"] for m in doc["modes"]] == ["flight", "stance"]
+    assert "Seyfarth" in doc["citation"]
+    assert doc["inputs"] == [] and doc["options"] == {}
+    assert set(doc["scenarios"]) >= {"stride"}
+    for key in ("reference", "initial_mode", "drawing", "summary"):
+        assert key in doc
+
+
+def test_model_options_are_matched_against_the_module(capsys, fake_models):
+    code, doc, _ = run_json(capsys, "model", "show", "fake_robot", "--option",
+                            "ground=RIGID,gravity=false")
+    assert code == 0
+    assert fake_models.calls[-1] == {"ground": "rigid", "gravity": False}
+    assert doc["build_options"] == {"ground": "rigid", "gravity": False}
+    code, _, err = run(capsys, "model", "show", "fake_robot", "--option", "ground=soft")
+    assert code == 2
+    assert_one_error_line(err, "ground='soft'", "rigid, compliant")
+    code, _, err = run(capsys, "model", "show", "fake_robot", "--option", "grund=rigid")
+    assert code == 2
+    assert_one_error_line(err, "'grund'", "Did you mean 'ground'?")
+    code, _, err = run(capsys, "simulate", "slip", "--t-final", "1", "--option", "ground=rigid")
+    assert code == 2
+    assert_one_error_line(err, "no build options")
+
+
+def test_model_that_fails_to_import_exits_4(capsys, fake_models):
+    code, _, err = run(capsys, "simulate", "broken_robot", "--t-final", "1")
+    assert code == 4
+    assert_one_error_line(err, "broken_robot", "could not be imported")
+
+
+# -- simulate -----------------------------------------------------------------------------
+def test_simulate_slip_to_apex(capsys):
+    code, doc, _ = run_json(capsys, *SLIP_APEX)
+    assert code == 0
+    assert [e["name"] for e in doc["events"]] == ["touchdown", "liftoff", "apex"]
+    assert [(e["source"], e["target"]) for e in doc["events"]] == [
+        ("flight", "stance"), ("stance", "flight"), ("flight", "flight")]
+    assert doc["status"] == "event" and doc["final_mode"] == "flight"
+    assert doc["final_state"]["vy"] == pytest.approx(0.0, abs=1e-9)
+    assert doc["t_final"] == pytest.approx(doc["events"][-1]["time"], abs=1e-14)
+    assert doc["initial_state"] == {"x": 0.0, "y": 1.0, "vx": 5.0, "vy": 0.0, "x_foot": 0.0}
+    assert doc["params"]["k"] == 20000.0
+    # the SLIP is conservative: the CLI's energy report must show it
+    assert doc["energy"]["max_relative_drift"] < 1e-8
+    assert doc["energy"]["final"] == pytest.approx(doc["energy"]["initial"], rel=1e-8)
+    assert doc["sim_options"] == {"method": "erk", "rtol": 1e-10, "atol": 1e-10}
+    # the same run through the library gives the same numbers
+    from eigengait.sim import simulate
+
+    traj = simulate(robots.get("slip"), {"y": 1.0, "vx": 5.0}, until="apex")
+    assert doc["t_final"] == pytest.approx(traj.t_final, rel=1e-12)
+    assert doc["final_state"] == pytest.approx(traj.final_state_dict(), rel=1e-12)
+
+
+def test_simulate_set_input_and_method(capsys):
+    code, base, _ = run_json(capsys, *SLIP_APEX)
+    code, stiff, _ = run_json(capsys, *SLIP_APEX, "--set", "k=30000", "--set", "m=70",
+                              "--method", "rosenbrock", "--rtol", "1e-9")
+    assert code == 0
+    assert stiff["params"]["k"] == 30000.0 and stiff["params"]["m"] == 70.0
+    assert stiff["sim_options"]["method"] == "rosenbrock"
+    assert stiff["sim_options"]["rtol"] == 1e-9
+    # a stiffer spring shortens the stance phase
+    stance = [d["events"][1]["time"] - d["events"][0]["time"] for d in (base, stiff)]
+    assert stance[1] < stance[0]
+
+
+def test_simulate_with_sensitivities(capsys):
+    code, doc, _ = run_json(capsys, *SLIP_APEX, "--sensitivities")
+    assert code == 0
+    sens = doc["sensitivities"]
+    assert sens["state_names"] == ["x", "y", "vx", "vy", "x_foot"]
+    assert np.array(sens["dxf_dx0"]).shape == (5, 5)
+    assert np.array(sens["dxf_dp"]).shape == (5, 5)
+    assert np.array(sens["event_time_dx0"]).shape == (3, 5)
+    # vy is zero at every apex, whatever the initial state: its row vanishes
+    assert np.allclose(np.array(sens["dxf_dx0"])[3], 0.0, atol=1e-8)
+    # moving the start forward moves the end forward one to one
+    assert sens["dxf_dx0"][0][0] == pytest.approx(1.0, abs=1e-8)
+
+
+def test_simulate_writes_trajectory_files(capsys, tmp_path):
+    js, npz = tmp_path / "sub" / "traj.json", tmp_path / "traj.npz"
+    code, doc, _ = run_json(capsys, *SLIP_APEX, "--out", str(js))
+    assert code == 0 and doc["files"]["out"] == str(js)
+    saved = json.loads(js.read_text())
+    x = np.array(saved["x"])
+    assert x.shape == (len(saved["t"]), 5) and len(saved["mode"]) == len(saved["t"])
+    assert [e["name"] for e in saved["events"]] == ["touchdown", "liftoff", "apex"]
+    assert saved["x"][-1] == pytest.approx(list(saved["final_state"].values()))
+    assert np.all(np.diff(saved["t"]) >= 0)
+    code, _, _ = run(capsys, *SLIP_APEX, "--out", str(npz))
+    assert code == 0
+    with np.load(npz) as data:
+        assert list(data["state_names"]) == ["x", "y", "vx", "vy", "x_foot"]
+        assert data["x"].shape == (data["t"].size, 5)
+        assert list(data["event_names"]) == ["touchdown", "liftoff", "apex"]
+        assert data["x"][0] == pytest.approx([0.0, 1.0, 5.0, 0.0, 0.0])
+        assert float(data["t_final"]) == pytest.approx(saved["t_final"], rel=1e-12)
+        assert set(data["mode"]) == {"flight", "stance"}
+
+
+def test_simulate_plot_and_animation(capsys, tmp_path):
+    from PIL import Image
+
+    png, gif = tmp_path / "run.png", tmp_path / "run.gif"
+    code, doc, _ = run_json(capsys, "simulate", "bouncing_ball", "--t-final", "1.5",
+                            "--plot", str(png), "--animate", str(gif))
+    assert code == 0
+    assert doc["files"] == {"plot": str(png), "animate": str(gif)}
+    assert png.stat().st_size > 1000 and gif.stat().st_size > 1000
+    with Image.open(png) as im:
+        assert im.format == "PNG" and im.size[0] > 200 and im.size[1] > 200
+    with Image.open(gif) as im:
+        assert im.format == "GIF" and 2 <= im.n_frames <= 150
+
+
+# -- errors -------------------------------------------------------------------------------
+def test_unknown_parameter_exits_2_naming_it(capsys):
+    code, out, err = run(capsys, *SLIP_APEX, "--set", "kk=3")
+    assert code == 2 and out == ""
+    assert_one_error_line(err, "--set", "'kk'", "Did you mean 'k'?")
+    code, out, err = run(capsys, *SLIP_APEX, "--init", "z=3")
+    assert code == 2
+    assert_one_error_line(err, "--init", "unknown state 'z'")
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf", "abc"])
+def test_non_finite_or_non_numeric_value_exits_2(capsys, value):
+    code, out, err = run(capsys, *SLIP_APEX, "--set", f"k={value}")
+    assert code == 2 and out == ""
+    assert_one_error_line(err, "'k'")
+
+
+def test_unknown_model_exits_2(capsys):
+    code, doc, err = run_json(capsys, "simulate", "slipp", "--until", "apex")
+    assert code == 2
+    assert_one_error_line(err, "unknown model 'slipp'", "Did you mean 'slip'?")
+    assert doc["error"]["kind"] == "input" and doc["error"]["exit_code"] == 2
+
+
+def test_event_not_reached_exits_3(capsys, tmp_path):
+    code, doc, err = run_json(capsys, *SLIP_APEX, "--t-max", "0.05")
+    assert code == 3
+    assert_one_error_line(err, "'apex'", "t_max=0.05")
+    assert doc["error"]["status"] == "event_not_reached"
+    assert doc["error"]["partial"]["t_final"] == pytest.approx(0.05)
+    assert doc["error"]["partial"]["events"] == []
+    # the run so far is still drawn, to show what went wrong
+    code, out, err = run(capsys, *SLIP_APEX, "--t-max", "0.05", "--plot",
+                         str(tmp_path / "partial.png"))
+    assert code == 3 and out == ""
+    assert (tmp_path / "partial.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize(("argv", "fragment"), [
+    (["simulate", "slip"], "one of the arguments --until --t-final is required"),
+    (["simulate", "slip", "--until", "apex", "--t-final", "1"], "not allowed with"),
+    (["simulate", "slip", "--t-final", "1", "--t-max", "2"], "--t-max applies only"),
+    (["simulate", "slip", "--until", "apexx"], "unknown event 'apexx'"),
+    (["simulate", "slip", "--t-final", "1", "--mode", "air"], "unknown mode 'air'"),
+    (["simulate", "slip", "--t-final", "1", "--rtol", "2"], "rtol"),
+    (["simulate", "slip", "--t-final", "1", "--out", "x.csv"], "--out"),
+    (["simulate", "slip", "--t-final", "1", "--animate", "x.mp4"], "--animate"),
+    (["simulate", "slip", "--t-final", "1", "--init", "y"], "expected name=value"),
+    (["simulate", "slip", "--t-final", "1", "--set", "k=1,k=2"], "given twice"),
+    (["frobnicate"], "invalid choice"),
+])
+def test_bad_input_exits_2_with_one_line(capsys, argv, fragment):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == ""
+    assert_one_error_line(err, fragment)
+
+
+def test_parse_assignments():
+    assert parse_assignments(["a=1, b=-2e3", "c=0.5,"], "--set") == {
+        "a": 1.0, "b": -2000.0, "c": 0.5}
+    with pytest.raises(ModelError, match="finite"):
+        parse_assignments(["a=nan"], "--set")
+
+
+def test_help_and_version_exit_0(capsys):
+    assert main(["--version"]) == 0
+    assert "eigengait" in capsys.readouterr().out
+    assert main(["simulate", "--help"]) == 0
+    assert "--until" in capsys.readouterr().out
+
+
+# -- the real entry point and the demo -----------------------------------------------------
+def test_entry_point_in_a_subprocess():
+    proc = subprocess.run([sys.executable, "-m", "eigengait.cli.main", "models", "--json"],
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)  # stdout is pure JSON
+    assert "slip" in [m["name"] for m in doc["models"]]
+    assert "Traceback" not in proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "eigengait.cli.main", *SLIP_APEX, "--json"],
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert [e["name"] for e in json.loads(proc.stdout)["events"]] == [
+        "touchdown", "liftoff", "apex"]
+
+
+def test_demo_quick_writes_index_figures_and_animations(capsys, tmp_path):
+    code, doc, _ = run_json(capsys, "demo", "--out", str(tmp_path), "--quick",
+                            "--no-progress")
+    assert code == 0
+    assert (tmp_path / "index.html").is_file() and (tmp_path / "summary.json").is_file()
+    assert json.loads((tmp_path / "summary.json").read_text())["runs"] == doc["runs"]
+    assert {r["model"] for r in doc["runs"]} == {"slip", "compass_gait", "bouncing_ball"}
+    assert doc["failed"] == 0
+    for r in doc["runs"]:
+        assert r["error"] is None and r["checks"] == [], r
+        assert (tmp_path / r["png"]).stat().st_size > 1000
+        assert (tmp_path / r["gif"]).stat().st_size > 1000
+    page = (tmp_path / "index.html").read_text()
+    assert page.count("<tr class=") == len(doc["runs"])
+    for r in doc["runs"]:
+        assert f"src='{r['png']}'" in page and f"src='{r['gif']}'" in page
+    slip = next(r for r in doc["runs"] if r["model"] == "slip")
+    assert slip["energy_drift"] < 1e-8 and slip["events"] >= 3
+
+
+def test_demo_skips_broken_models(capsys, tmp_path, fake_models):
+    code, doc, _ = run_json(capsys, "demo", "--out", str(tmp_path), "--quick",
+                            "--no-progress", "--models", "bouncing_ball,broken_robot,"
+                            "fake_robot,nope")
+    assert code == 0
+    skipped = {s["model"]: s["reason"] for s in doc["skipped"]}
+    assert set(skipped) == {"broken_robot", "fake_robot", "nope"}
+    assert "could not be imported" in skipped["broken_robot"]
+    assert "no SCENARIOS" in skipped["fake_robot"]
+    assert "unknown model" in skipped["nope"]
+    assert [r["model"] for r in doc["runs"]] == ["bouncing_ball"]
+    assert "broken_robot" in (tmp_path / "index.html").read_text()
