@@ -38,7 +38,7 @@ def _double_pendulum():
 @settings(max_examples=25, deadline=None)
 @given(q1=angles, q2=angles, m1=positive, m2=positive, l1=positive, l2=positive)
 def test_double_pendulum_mass_matrix_matches_closed_form(q1, q2, m1, m2, l1, l2):
-    tree, q, qd, par = _double_pendulum()
+    tree, q, _, par = _double_pendulum()
     I1, I2 = m1 * l1**2 / 12, m2 * l2**2 / 12
     M = ca.Function("M", [q, par], [tree.mass_matrix()])([q1, q2], [m1, m2, l1, l2, I1, I2])
     c2 = np.cos(q2)
@@ -63,7 +63,7 @@ def test_bias_is_consistent_with_energy_balance(q1, q2, v1, v2):
 
 
 def test_point_jacobian_matches_finite_differences():
-    tree, q, qd, par = _double_pendulum()
+    tree, q, _, par = _double_pendulum()
     pos = ca.Function("p", [q, par], [tree.position("tip")])
     jac = ca.Function("J", [q, par], [tree.jacobian("tip")])
     p = [1.0, 1.0, 0.5, 0.4, 0.0, 0.0]
@@ -117,3 +117,24 @@ def test_polynomial_spring_force_and_stiffness():
     K = ca.Function("K", [qq], [stiffness_matrix(U, qq)])
     assert float(force(0.4)) == pytest.approx(1.75 * 0.4 + 0.5 * 0.4**3)
     assert float(K(0.4)) == pytest.approx(1.75 + 3 * 0.5 * 0.4**2)
+
+
+def test_series_elastic_actuator_with_motor_inertia_and_pd_loop_settles_at_the_setpoint():
+    """Modal matching paper, section III-B: a link driven through a spring by a motor of
+    inertia B under a PD loop settles where link and motor both sit at the set point."""
+    from eigengait.model import HybridSystemBuilder, motor_pd_dynamics, series_elastic_potential
+    from eigengait.sim import simulate
+
+    b = HybridSystemBuilder("sea_link")
+    q, th, qd, thd = b.states("q theta qd thetad")
+    k = b.parameter("k", 2.0)
+    theta_des = b.input("theta_des", 0.4)
+    U = series_elastic_potential(k, th, q)
+    tau_s = ca.gradient(U, th)  # spring torque on the motor, k (theta - q)
+    link_acc = -ca.gradient(U, q) / 0.01 - 0.05 * qd
+    b.mode("run", flow=[qd, thd, link_acc,
+                        motor_pd_dynamics(0.02, 5.0, 0.5, th, thd, theta_des, tau_s)])
+    sea = b.build()
+    traj = simulate(sea, t_final=20.0)
+    np.testing.assert_allclose(traj.final_state[:2], [0.4, 0.4], atol=1e-6)
+    np.testing.assert_allclose(traj.final_state[2:], 0.0, atol=1e-6)

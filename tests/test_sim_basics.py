@@ -133,9 +133,11 @@ def test_flowmap_jacobian_matches_simulate_sensitivities(slip):
     x0 = slip.state_vector({"y": 1.0, "vx": 5.0, "vy": -0.2})
     traj = simulate(slip, x0, until="apex", sensitivities=True, dense=False)
     _, tf, dxdx, dxdp, dtdx, dtdp = FlowMap(slip, until="apex").jacobian(x0)
+    assert tf == pytest.approx(traj.t_final, rel=1e-12)
     np.testing.assert_allclose(dxdx, traj.sensitivities.dxf_dx0, rtol=1e-9, atol=1e-10)
     np.testing.assert_allclose(dxdp, traj.sensitivities.dxf_dp, rtol=1e-9, atol=1e-10)
     np.testing.assert_allclose(dtdx, traj.sensitivities.dtf_dx0, rtol=1e-9, atol=1e-10)
+    np.testing.assert_allclose(dtdp, traj.sensitivities.dtf_dp, rtol=1e-9, atol=1e-10)
 
 
 @settings(max_examples=15, deadline=None)
@@ -221,7 +223,7 @@ def _pendulum(mass: float):
 
 def test_mass_matrix_not_positive_definite_is_rejected():
     pend = _pendulum(-1.0)
-    with pytest.raises(ModelError, match="mass_matrix.*not positive definite"):
+    with pytest.raises(ModelError, match=r"mass_matrix.*not positive definite"):
         simulate(pend, t_final=1.0)
     pend_ok = _pendulum(2.0)
     with pytest.raises(ModelError, match="not positive definite"):

@@ -81,12 +81,12 @@ def test_sensitivities_match_central_differences(model, scenario, spec):
     exact_p = np.vstack([sens.dxf_dp, sens.dtf_dp, sens.event_time_dp])
     for k in range(2):
         v = rng.standard_normal(x0.size) * np.maximum(1.0, np.abs(x0))
-        fd = central_difference(lambda s: end(x0 + s[0] * v, p), np.zeros(1), h)[:, 0]
+        fd = central_difference(lambda s, v=v: end(x0 + s[0] * v, p), np.zeros(1), h)[:, 0]
         assert_close_scaled(exact_x @ v, fd, 1e-6, f"d(end)/dx0 along direction {k}")
         if p.size:
             w = rng.standard_normal(p.size) * np.maximum(spec.get("fd_param_floor", 1.0),
                                                          np.abs(p))
-            fd = central_difference(lambda s: end(x0, p + s[0] * w), np.zeros(1), h)[:, 0]
+            fd = central_difference(lambda s, w=w: end(x0, p + s[0] * w), np.zeros(1), h)[:, 0]
             assert_close_scaled(exact_p @ w, fd, 1e-6, f"d(end)/dp along direction {k}")
 
 

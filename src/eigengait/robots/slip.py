@@ -37,8 +37,9 @@ SCENARIOS = {
     # do not move the start across the apex section
     "stride": dict(init={"y": 1.0, "vx": 5.0, "vy": -0.2}, until="apex", t_max=5.0,
                    min_events=3, conservative=True),
-    "three_strides": dict(init={"y": 1.0, "vx": 5.0, "vy": -0.2}, t_final=1.33, min_events=6,
-                          conservative=True),
+    # ten strides (the run settles onto the periodic gait), ending in mid-stance
+    "ten_strides": dict(init={"y": 1.0, "vx": 5.0, "vy": -0.2}, t_final=2.8, min_events=30,
+                        conservative=True),
 }
 
 
