@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
-
 import numpy as np
 
 from eigengait import robots
@@ -14,7 +12,7 @@ def zoo_scenarios() -> list[tuple[str, str, dict]]:
     """(model, scenario, spec) for every scenario declared by a zoo module."""
     out = []
     for name in robots.names():
-        module = importlib.import_module(robots._REGISTRY[name])
+        module = robots.module(name)
         for scen, spec in getattr(module, "SCENARIOS", {}).items():
             out.append((name, scen, spec))
     return out

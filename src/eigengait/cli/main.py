@@ -128,7 +128,7 @@ def load_module(name: str) -> ModuleType:
     if name not in robots.names():
         raise unknown_name("model", name, robots.names())
     try:
-        return robots._module(name)
+        return robots.module(name)
     except Exception as err:
         raise ModelLoadError(f"model {name!r} could not be imported: "
                              f"{type(err).__name__}: {err}") from err

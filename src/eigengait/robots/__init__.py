@@ -39,22 +39,26 @@ def names() -> list[str]:
     return list(_REGISTRY)
 
 
-def _module(name: str):
+def module(name: str):
+    """The Python module of the zoo model ``name`` (its ``build``, ``SCENARIOS``,
+    ``REFERENCE``, ``DRAWING``...)."""
     if name not in _REGISTRY:
         raise unknown_name("model", name, _REGISTRY)
     return importlib.import_module(_REGISTRY[name])
 
 
+
+
 def get(name: str, **options) -> HybridSystem:
     """Build the zoo model ``name`` (options are model-specific, e.g. ``ground="rigid"``)."""
-    return _module(name).build(**options)
+    return module(name).build(**options)
 
 
 def info(name: str) -> ModelInfo:
-    mod = _module(name)
+    mod = module(name)
     doc = (mod.__doc__ or "").strip().splitlines()
     return ModelInfo(name, doc[0] if doc else "", getattr(mod, "CITATION", ""),
                      dict(getattr(mod, "REFERENCE", {})), dict(getattr(mod, "OPTIONS", {})))
 
 
-__all__ = ["ModelInfo", "get", "info", "names"]
+__all__ = ["ModelInfo", "get", "info", "module", "names"]

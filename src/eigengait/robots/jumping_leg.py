@@ -150,10 +150,13 @@ SCENARIOS = {
                        mode="flight", t_final=0.7, conservative=False, min_events=4,
                        options={"ground": "rigid"}),
     # the paper's 2 cm drop (section V-A1) onto the compliant ground, through the impact
+    # and 36 ms of stance. Rosenbrock for the stiff contact; the scipy cross-check uses
+    # DOP853 (about 10 s), because scipy's Radau with its finite-difference Jacobian does
+    # not get through even the flight at the zoo tests' rtol = 1e-12
     "compliant_drop": dict(init=dict(_DROP), params={}, inputs=dict(_THETA),
                            mode="compliant", t_final=0.1, conservative=False, min_events=0,
                            options={"ground": "compliant"}, method="rosenbrock",
-                           reference_method="Radau"),
+                           reference_method="DOP853"),
 }
 
 

@@ -65,6 +65,7 @@ def build() -> HybridSystem:
     b.transition("liftoff", "stance", "flight", guard=leg - l0, direction="rising")
     b.transition("apex", "flight", "flight", guard=vy, direction="falling")
     b.transition("fall", "stance", None, guard=y, direction="falling")
+    b.check_positive_definite("mass", m)
     b.output("energy", 0.5 * m * (vx**2 + vy**2) + m * g * y)
     b.output("leg_length", leg)
     b.output("mass_x", x)

@@ -47,7 +47,7 @@ def registered_drawing(system: HybridSystem) -> list[list[str]] | None:
             return None
         name = max(prefixes, key=len)
     try:
-        module = robots._module(name)
+        module = robots.module(name)
     except Exception:  # a zoo module that fails to import simply has no drawing
         return None
     drawing = getattr(module, "DRAWING", None)
