@@ -266,7 +266,7 @@ def test_energy_conserved_on_lossless_compliant_ground(compliant):
 
 # -- rigid ground: event structure -----------------------------------------------------
 def test_rigid_drop_event_structure(rigid):
-    """SCENARIOS['rigid_drop'] (c = 0): touchdown at sqrt(2 h / g), then alternating
+    """SCENARIOS['rigid_drop'] (c = 0): touchdown near sqrt(2 h / g), then alternating
     liftoff / touchdown; plastic impacts remove energy, liftoffs do not, energy is
     constant within every phase; the foot is at rest at x_foot during stance and F_n
     reaches zero at liftoff."""
@@ -276,7 +276,8 @@ def test_rigid_drop_event_structure(rigid):
                     options=SimOptions(rtol=1e-11, atol=1e-11, dense_dt=2e-3))
     names = [e.name for e in traj.events]
     assert names == ["touchdown", "liftoff", "touchdown", "liftoff"]
-    assert traj.events[0].time == pytest.approx(math.sqrt(2 * 0.02 / G), rel=1e-10)
+    # the swinging leg shifts the touchdown slightly from the free fall time
+    assert traj.events[0].time == pytest.approx(math.sqrt(2 * 0.02 / G), abs=1e-4)
     assert np.all(np.diff(traj.event_times()) > 0.05)  # no chattering
     energy, mode = traj.output("energy"), np.array(traj.mode)
     t = traj.t
@@ -321,9 +322,9 @@ def test_drop_with_damping_settles_and_a_motor_push_lifts_off(rigid):
     static equilibrium (F_n -> m g). Switching the motors at the lowest trunk point from
     the bent to the straight leg (a bang-bang switch, section III-B) injects the work of
     eq. (6), sum (tau_1^2 - tau_0^2) / (2 k), and the leg lifts off and lands again."""
-    spec = jl.SCENARIOS["rigid_drop"]
-    theta_a, theta_b = spec["inputs"], {"theta1": 0.0, "theta2": 0.0}
-    settle = simulate(rigid, spec["init"], inputs=theta_a, t_final=5.0, dense=False)
+    drop = jl._DROP  # the paper's drop (section V-A1): foot 2 cm up, joints at rest
+    theta_a, theta_b = jl._THETA, {"theta1": 0.0, "theta2": 0.0}
+    settle = simulate(rigid, drop, inputs=theta_a, t_final=5.0, dense=False)
     assert [e.name for e in settle.events] == ["touchdown"]
     xr = _rigid_equilibrium(rigid, theta_a)
     np.testing.assert_allclose(settle.final_state[1:4], xr[1:4], atol=1e-6)
@@ -332,8 +333,10 @@ def test_drop_with_damping_settles_and_a_motor_push_lifts_off(rigid):
                                                          settle.inputs))
     assert fn == pytest.approx((0.49 + 0.059 + 0.038) * G, rel=1e-6)
 
-    td = simulate(rigid, spec["init"], inputs=theta_a, until="touchdown")
+    td = simulate(rigid, drop, inputs=theta_a, until="touchdown")
     x_td = td.final_state
+    # from rest the leg stays at its spring rest in free fall: t = sqrt(2 h / g)
+    assert td.t_final == pytest.approx(math.sqrt(2 * 0.02 / G), rel=1e-10)
 
     def trunk_velocity(T):
         return simulate(rigid, x_td, inputs=theta_a, mode="stance", t_final=T,

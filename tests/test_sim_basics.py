@@ -271,3 +271,25 @@ def test_flowmap_of_a_model_without_transitions():
     ref = simulate(pend, {"th": 0.2}, t_final=0.7, dense=False)
     np.testing.assert_allclose(res.final_state, ref.final_state, rtol=1e-12, atol=1e-14)
     assert res.reached and res.events.size == 0
+
+
+def _resting_leg_in_free_fall():
+    """A pendulum on a freely falling base, at rest relative to the base: the nominal
+    motion is an exact parabola, its sensitivities oscillate."""
+    b = HybridSystemBuilder("falling_pendulum")
+    _z, th, zd, thd = b.states("z th zd thd")
+    w2 = b.parameter("w2", 400.0)
+    b.mode("fall", flow=[zd, thd, -9.81, -w2 * th])
+    return b.build()
+
+
+def test_max_step_keeps_sensitivities_of_exact_nominal_motions_accurate():
+    sys_ = _resting_leg_in_free_fall()
+    exact = math.cos(20.0 * 0.5)  # d th(T) / d th0 of the linear oscillator
+    bounded = simulate(sys_, t_final=0.5, sensitivities=True, dense=False,
+                       options=SimOptions(max_step=1e-3))
+    assert bounded.sensitivities.dxf_dx0[1, 1] == pytest.approx(exact, rel=1e-7)
+    fm = FlowMap(sys_, t_final=0.5, options=SimOptions(max_step=1e-3))
+    assert fm.jacobian(np.zeros(4))[2][1, 1] == pytest.approx(exact, rel=1e-7)
+    with pytest.raises(ModelError, match="max_step"):
+        SimOptions(max_step=0.0)

@@ -38,7 +38,8 @@ Ground models, ``build(ground=...)``:
   (``mu = 1``) at the foot, :func:`~eigengait.model.contact.compliant_ground_force`. The
   contact is stiff: integrate it with ``SimOptions(method="rosenbrock")`` (the intended
   integrator; the scenarios say so with ``method``); explicit Runge-Kutta needs steps of
-  about 1e-5 s while the foot is on the ground.
+  about 1e-5 s while the foot is on the ground and runs into CasADi's default limit of
+  10000 ``erk`` steps after about 10 ms of contact.
 
 Limits of the rigid no-slip contact (properties of the model the paper specifies, not of
 the code; the compliant ground has neither):
@@ -46,12 +47,13 @@ the code; the compliant ground has neither):
 * At ``F_n = 0`` the no-slip stance usually still carries a tangential force ``F_t``
   (the friction cone is violated shortly before liftoff), so the released foot's normal
   acceleration ``-(J M^-1 J^T (F_t, 0))_z`` can point into the ground: the foot then dips
-  below the ground during the next flight (up to about 0.3 mm in ``rigid_drop``, 1 mm in
-  other drops) and touches down when it falls through zero again. To make this
+  below the ground during the next flight (up to about 0.4 mm in ``rigid_drop``, 1 mm in
+  other drops) and touches down when it falls through zero again. To keep this
   deterministic the touchdown reset seats the foot 1 nm below the ground (a 1 nm shift
   of the whole robot, energy change ``m g 1e-9 J``): after a liftoff the touchdown
-  guard starts at -1 nm instead of at +-1e-12 of drift and rounding, so a dip never
-  fires a spurious touchdown in one integrator and not in another.
+  guard starts at -1 nm, not at the +-1e-12 of stance drift and rounding, so whether a
+  dip fires a spurious touchdown never depends on round-off or on how long the stance
+  drifted (the simulators arm a guard that starts near zero only above 1e-10).
 * If the leg swings fast at touchdown (undamped flight oscillation, ``c = 0``), the
   stance force right after the plastic impact can be tensile (``F_n < 0``). The liftoff
   guard only fires on a positive-to-negative crossing, so such a stance holds the foot
@@ -64,7 +66,8 @@ potential on compliant ground), ``z`` (trunk height ``x_b2``), ``hip_x/z``, ``kn
 in flight), ``tau1``, ``tau2`` (spring torques ``k (theta - q)``), ``leg_length`` and
 ``leg_angle`` (hip-to-foot polar coordinates, eq. 11 of the eigenmodes paper). The energy
 is conserved only when ``c = 0`` and no impact happens (rigid ground: flight and stance
-are then conservative, the touchdown is not; compliant ground: also ``d_g = mu = 0``).
+are then conservative, the touchdown is not; compliant ground: also ``d_g = mu = 0``), so
+no mode is declared conservative at the default ``c = 0.0219 Nms/rad``.
 
 ASSUMPTIONS (the paper is silent):
 
@@ -132,9 +135,14 @@ _L = 0.08
 # robot), so that after a liftoff the touchdown guard deterministically starts negative
 # instead of at +-1e-12 of drift and rounding (see the docstring, "liftoff").
 _SEAT = 1e-9
-_BENT = 0.5  # knee bent by 1 rad along (1, -1), the paper's vertical eigenvector
+_BENT = 0.5  # knee bent by 1 rad; theta along (sin, cos)(1.75 pi), the paper's alpha*
 _DROP = {"x_b2": 2 * _L * math.cos(_BENT) + 0.02, "q1": -_BENT, "q2": _BENT}  # foot 2 cm up
 _THETA = {"theta1": -_BENT, "theta2": _BENT}  # spring rest = the initial leg configuration
+# The scenario drops give the joints a small velocity. From rest the nominal drop is an
+# exact parabola, on which the adaptive integrators (error control on the nominal state
+# only) take a few huge steps that leave the variational equations of the 10-30 Hz leg
+# modes unresolved: the exact sensitivities would then be off by 1e-2.
+_SWING = {"q1d": 0.5, "q2d": -0.5}
 SCENARIOS = {
     # the leg swinging in the air: ten periods of its fast flight mode (about 29-32 Hz),
     # three and a half of the slow one (about 10 Hz); g = 0 keeps the robot in the air
@@ -143,20 +151,23 @@ SCENARIOS = {
     "flight_conservative": dict(
         init={"x_b2": 0.5, "q1": 0.3, "q2": -0.2, "x_b2d": 0.1, "q2d": 2.0},
         params={"c": 0.0, "g": 0.0}, inputs={"theta1": 0.1, "theta2": -0.1}, mode="flight",
-        t_final=0.35, conservative=True, min_events=0, options={"ground": "rigid"}),
+        t_final=0.35, conservative=True, min_events=0, options={"ground": "rigid"},
+        fd_param_floor=1e-7),
     # 2 cm drop onto rigid ground without SEA damping: the spring rebound lifts the leg
-    # off; touchdown, liftoff, touchdown, liftoff (the impacts dissipate)
-    "rigid_drop": dict(init=dict(_DROP), params={"c": 0.0}, inputs=dict(_THETA),
+    # off; touchdown, liftoff, touchdown, liftoff (the impacts dissipate).
+    # fd_param_floor: parameters are as small as 2e-5 (inertias) and 1e-6 (delta_r), so the
+    # zoo tests' finite differences must perturb them relatively, not by 2e-5 absolute
+    "rigid_drop": dict(init=dict(_DROP, **_SWING), params={"c": 0.0}, inputs=dict(_THETA),
                        mode="flight", t_final=0.7, conservative=False, min_events=4,
-                       options={"ground": "rigid"}),
+                       options={"ground": "rigid"}, fd_param_floor=1e-7),
     # the paper's 2 cm drop (section V-A1) onto the compliant ground, through the impact
     # and 36 ms of stance. Rosenbrock for the stiff contact; the scipy cross-check uses
-    # DOP853 (about 10 s), because scipy's Radau with its finite-difference Jacobian does
+    # DOP853 (a few seconds), because scipy's Radau with its finite-difference Jacobian does
     # not get through even the flight at the zoo tests' rtol = 1e-12
-    "compliant_drop": dict(init=dict(_DROP), params={}, inputs=dict(_THETA),
+    "compliant_drop": dict(init=dict(_DROP, **_SWING), params={}, inputs=dict(_THETA),
                            mode="compliant", t_final=0.1, conservative=False, min_events=0,
                            options={"ground": "compliant"}, method="rosenbrock",
-                           reference_method="DOP853"),
+                           reference_method="DOP853", fd_param_floor=1e-7),
 }
 
 

@@ -96,7 +96,7 @@ class FlowMap:
     def _build(self) -> ca.Function:
         sys, opts = self.system, self.options
         nx, nm = sys.nx, len(sys.modes)
-        segs = [build_segment(sys, m, opts) for m in sys.mode_names]
+        segs = [build_segment(sys, m, opts, self.horizon) for m in sys.mode_names]
         xs, ps, us = ca.MX.sym("x", nx), ca.MX.sym("p", sys.np), ca.MX.sym("u", sys.nu)
         ts, Hs = ca.MX.sym("t0"), ca.MX.sym("H")
         done = ca.Function("done", [xs, ps, us, ts, Hs], [xs, 0, -2])

@@ -9,8 +9,10 @@ side is armed only once it has been on the right side. Slow; meant for tests.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 
+import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -37,8 +39,9 @@ def simulate_reference(
 ) -> Trajectory:
     """Simulate like :func:`eigengait.sim.simulate` with ``scipy.integrate.solve_ivp``.
 
-    ``method`` is any solve_ivp method (``"Radau"`` for stiff compliant contacts). Only the
-    event points and the solver's own steps are sampled; no sensitivities.
+    ``method`` is any solve_ivp method (``"Radau"`` for stiff compliant contacts; the
+    implicit methods get the exact flow Jacobian from CasADi). Only the event points and
+    the solver's own steps are sampled; no sensitivities.
     """
     x0, p, u, mode, horizon = resolve_run(system, init, params, inputs, mode, t_final,
                                           until, t_max)
@@ -50,9 +53,13 @@ def simulate_reference(
         flow = system.flow_function(mode)
         own = [i for i, tr in enumerate(system.transitions) if tr.source == mode]
         fns = [_event_fn(system, i, p, u) for i in own]
+        extra = {}
+        if method in _IMPLICIT:
+            jac = _flow_jacobian(system, mode)
+            extra["jac"] = lambda tt, xx, J=jac: np.array(J(tt, xx, p, u))
         sol = solve_ivp(lambda tt, xx, f=flow: np.array(f(tt, xx, p, u)).ravel(),
                         (t, horizon), x, method=method, rtol=rtol, atol=atol, events=fns,
-                        dense_output=False)
+                        dense_output=False, **extra)
         if sol.status == -1:
             raise SimulationError(f"{system.name}: solve_ivp failed in mode {mode!r}: "
                                   f"{sol.message}", status="integrator_failed")
@@ -97,6 +104,17 @@ def simulate_reference(
                       events=tuple(events), params=p, inputs=u, x0=x0, final_state=x,
                       t_final=t, final_mode=mode, status=status,
                       stats={"backend": "scipy", "events": len(events)})
+
+
+_IMPLICIT = ("Radau", "BDF", "LSODA")
+
+
+@functools.lru_cache(maxsize=64)
+def _flow_jacobian(system: HybridSystem, mode: str) -> ca.Function:
+    """Exact Jacobian of a mode's flow for scipy's implicit methods."""
+    flow = system.modes[mode].flow
+    return ca.Function("flow_jac", [system.t, system.x, system.p, system.u],
+                       [ca.densify(ca.jacobian(flow, system.x))])
 
 
 ARM_THRESHOLD = 1e-10  # same as SimOptions.arm_threshold

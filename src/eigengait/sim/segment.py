@@ -67,6 +67,16 @@ class SimOptions:
         A guard that starts a mode at or just above zero (the section that has just
         fired, a lift-off guard at touchdown) is armed only once its indicator exceeds
         this value; this keeps an apex from firing twice on round-off.
+    max_step:
+        Longest integration step in seconds (``None``: unbounded). CasADi's error control
+        watches the nominal states only, so on a nominal motion that its Runge-Kutta
+        pair integrates exactly (a free fall with the joints at rest) the steps grow
+        without bound while the sensitivities, which are not polynomial, lose accuracy.
+        Set a bound (a fraction of the fastest period) when sensitivities of such motions
+        matter. Applied as a bound on the scaled time of each segment relative to the
+        run's horizon, so every physical step is at most ``max_step``.
+    max_num_steps:
+        Step limit of one segment (stiff compliant contacts need many steps).
     """
 
     method: Method = "erk"
@@ -76,6 +86,8 @@ class SimOptions:
     event_tol: float = 1e-14
     max_event_iter: int = 100
     arm_threshold: float = 1e-10
+    max_step: float | None = None
+    max_num_steps: int = 100_000
     samples: int = 40
     dense_dt: float | None = 0.01
 
@@ -93,14 +105,25 @@ class SimOptions:
             raise ModelError(f"SimOptions.samples must be >= 1, got {self.samples}")
         if self.dense_dt is not None and not self.dense_dt > 0:
             raise ModelError(f"SimOptions.dense_dt must be positive, got {self.dense_dt}")
+        if self.max_step is not None and not self.max_step > 0:
+            raise ModelError(f"SimOptions.max_step must be positive, got {self.max_step}")
+        if self.max_num_steps < 1:
+            raise ModelError(f"SimOptions.max_num_steps must be >= 1, got "
+                             f"{self.max_num_steps}")
 
 
-def _integrator_options(opts: SimOptions) -> dict:
-    return {"abstol": opts.atol, "reltol": opts.rtol}
+def _integrator_options(opts: SimOptions, horizon: float | None = None) -> dict:
+    out = {"abstol": opts.atol, "reltol": opts.rtol, "max_num_steps": opts.max_num_steps}
+    if opts.max_step is not None and horizon is not None:
+        out["max_step_size"] = min(1.0, opts.max_step / horizon)
+    return out
 
 
-def build_segment(system: HybridSystem, mode: str, opts: SimOptions) -> ca.Function:
-    """The segment Function of ``mode`` (see module docstring)."""
+def build_segment(system: HybridSystem, mode: str, opts: SimOptions,
+                  horizon: float | None = None) -> ca.Function:
+    """The segment Function of ``mode`` (see module docstring). ``horizon`` is the
+    longest time a segment of the run may cover; with ``opts.max_step`` it sets the
+    bound of the scaled step."""
     nx = system.nx
     t0, H = ca.SX.sym("t0"), ca.SX.sym("H")
     c, a, e = ca.SX.sym("c"), ca.SX.sym("a"), ca.SX.sym("e")
@@ -112,7 +135,7 @@ def build_segment(system: HybridSystem, mode: str, opts: SimOptions) -> ca.Funct
     X = ca.vertcat(system.x, c, a, e, arm)
     P = ca.vertcat(system.p, system.u, t0, H)
     dae = {"x": X, "p": P, "ode": H * a * ca.vertcat(f, 1, 0, 0, ca.SX.zeros(n))}
-    iopts = _integrator_options(opts)
+    iopts = _integrator_options(opts, horizon)
     indicators = [ca.substitute(system.transitions[i].indicator, system.t, t) for i in own]
     if own:
         active = a > 0.5

@@ -30,13 +30,15 @@ DEFAULT_T_MAX = 100.0
 
 
 @functools.lru_cache(maxsize=256)
-def _segment(system: HybridSystem, mode: str, opts: SimOptions) -> ca.Function:
-    return build_segment(system, mode, opts)
+def _segment(system: HybridSystem, mode: str, opts: SimOptions,
+             horizon: float | None) -> ca.Function:
+    return build_segment(system, mode, opts, horizon)
 
 
 @functools.lru_cache(maxsize=256)
-def _segment_jacobian(system: HybridSystem, mode: str, opts: SimOptions) -> ca.Function:
-    seg = _segment(system, mode, opts)
+def _segment_jacobian(system: HybridSystem, mode: str, opts: SimOptions,
+                      horizon: float | None) -> ca.Function:
+    seg = _segment(system, mode, opts, horizon)
     ins = seg.mx_in()
     xe, dt, ev = seg(*ins)
     wrt = ca.vertcat(ins[0], ins[1], ins[3], ins[4])  # x0, p, t0, H
@@ -144,6 +146,7 @@ def simulate(
     x0, p, u, mode, horizon = resolve_run(system, init, params, inputs, mode, t_final,
                                           until, t_max)
     stop = set(system.events_named(until)) if until is not None else set()
+    step_horizon = horizon if opts.max_step is not None else None  # segment cache key
     nx, npar = system.nx, system.np
     t, x = 0.0, x0.copy()
     # derivatives of the current (t, x) with respect to theta = (x0, p)
@@ -157,7 +160,7 @@ def simulate(
     while True:
         H = horizon - t
         if sensitivities:
-            fn = _segment_jacobian(system, mode, opts)
+            fn = _segment_jacobian(system, mode, opts, step_horizon)
             out = _call(fn, system, mode, t, x, p, u, H)
             xe, dt, ev, J = (np.array(o, dtype=float) for o in out)
             dH = -Jt if until is None else np.zeros_like(Jt)
@@ -165,7 +168,8 @@ def simulate(
                 + np.outer(J[:, nx + npar + 1], dH)
             Jx_e, Jt = dX[:nx], Jt + dX[nx]
         else:
-            out = _call(_segment(system, mode, opts), system, mode, t, x, p, u, H)
+            out = _call(_segment(system, mode, opts, step_horizon), system, mode, t, x, p,
+                        u, H)
             xe, dt, ev = (np.array(o, dtype=float) for o in out)
         xe, dt, ev = xe.ravel(), float(dt.item()), round(float(ev.item()))
         segments.append((mode, t, x, dt))
