@@ -21,7 +21,7 @@ from collections.abc import Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from eigengait.errors import ModelError, SimulationError, unknown_name
+from eigengait.errors import ModelError, SimulationError
 from eigengait.model.hybrid import HybridSystem
 from eigengait.sim.segment import QuietEventNotice, SimOptions, build_dense, build_segment
 from eigengait.sim.trajectory import Event, Sensitivities, Trajectory
@@ -147,30 +147,23 @@ def simulate(
                                           until, t_max)
     stop = set(system.events_named(until)) if until is not None else set()
     step_horizon = horizon if opts.max_step is not None else None  # segment cache key
-    nx, npar = system.nx, system.np
     t, x = 0.0, x0.copy()
-    # derivatives of the current (t, x) with respect to theta = (x0, p)
-    Jx = np.hstack([np.eye(nx), np.zeros((nx, npar))])
-    Jt = np.zeros(nx + npar)
-    dp = np.hstack([np.zeros((npar, nx)), np.eye(npar)])
-    ev_J: list[np.ndarray] = []
+    chain = _SensitivityChain(system.nx, system.np) if sensitivities else None
     events: list[Event] = []
     segments: list[tuple[str, float, np.ndarray, float]] = []
     status = "t_final"
+    # the loop is the orchestrator of a run: one segment per mode, then its reset
     while True:
         H = horizon - t
-        if sensitivities:
+        if chain is not None:
             fn = _segment_jacobian(system, mode, opts, step_horizon)
-            out = _call(fn, system, mode, t, x, p, u, H)
-            xe, dt, ev, J = (np.array(o, dtype=float) for o in out)
-            dH = -Jt if until is None else np.zeros_like(Jt)
-            dX = J[:, :nx] @ Jx + J[:, nx:nx + npar] @ dp + np.outer(J[:, nx + npar], Jt) \
-                + np.outer(J[:, nx + npar + 1], dH)
-            Jx_e, Jt = dX[:nx], Jt + dX[nx]
+            xe, dt, ev, J = (np.array(o, dtype=float)
+                             for o in _call(fn, system, mode, t, x, p, u, H))
+            chain.through_segment(J, fixed_final_time=until is None)
         else:
-            out = _call(_segment(system, mode, opts, step_horizon), system, mode, t, x, p,
-                        u, H)
-            xe, dt, ev = (np.array(o, dtype=float) for o in out)
+            fn = _segment(system, mode, opts, step_horizon)
+            xe, dt, ev = (np.array(o, dtype=float)
+                          for o in _call(fn, system, mode, t, x, p, u, H))
         xe, dt, ev = xe.ravel(), float(dt.item()), round(float(ev.item()))
         segments.append((mode, t, x, dt))
         t = t + dt
@@ -182,8 +175,6 @@ def simulate(
                                 opts, dense, None))
         if ev < 0:  # horizon reached
             x = xe
-            if sensitivities:
-                Jx = Jx_e
             if until is not None:
                 traj = _finish(system, segments, events, p, u, x0, x, t, mode,
                                "event_not_reached", opts, dense, None)
@@ -193,12 +184,11 @@ def simulate(
                     status="event_not_reached", partial=traj)
             break
         tr = system.transitions[ev]
-        if sensitivities:
+        if chain is not None:
             r, Rx, Rp, Rt = (np.array(v, dtype=float) for v in
                              _reset_jacobian(system, ev)(t, xe, p, u))
             x = r.ravel()
-            Jx = Rx @ Jx_e + Rp @ dp + np.outer(Rt.ravel(), Jt)
-            ev_J.append(Jt.copy())
+            chain.through_reset(Rx, Rp, Rt)
         else:
             x = np.array(system.reset_function(ev)(t, xe, p, u), dtype=float).ravel()
         events.append(Event(tr.name, t, tr.source, tr.target, ev))
@@ -219,14 +209,43 @@ def simulate(
                 f"t={t:.6g} s (Zeno behaviour: events accumulate); last events "
                 f"{[e.name for e in events[-3:]]}. Raise SimOptions.max_events if this is "
                 f"intended.", status="zeno", partial=traj)
-    sens = None
-    if sensitivities:
-        nev = len(ev_J)
-        EJ = np.array(ev_J).reshape(nev, nx + npar)
-        tf_J = Jt if until is not None else np.zeros_like(Jt)
-        sens = Sensitivities(Jx[:, :nx], Jx[:, nx:], tf_J[:nx], tf_J[nx:], EJ[:, :nx],
-                             EJ[:, nx:])
+    sens = chain.result(free_final_time=until is not None) if chain is not None else None
     return _finish(system, segments, events, p, u, x0, x, t, mode, status, opts, dense, sens)
+
+
+class _SensitivityChain:
+    """Derivatives of the current time and state with respect to ``theta = (x0, p)``,
+    carried through segments and resets by the chain rule.
+
+    A segment maps ``(x, p, t0, H) -> (xe, dt)`` with Jacobian ``J`` (columns x, p, t0,
+    H); a reset maps ``(t, xe, p) -> x+``. For a run to a fixed final time the segment
+    horizon ``H = t_final - t`` moves with ``t``.
+    """
+
+    def __init__(self, nx: int, npar: int) -> None:
+        self.nx, self.npar = nx, npar
+        self.Jx = np.hstack([np.eye(nx), np.zeros((nx, npar))])  # d x / d theta
+        self.Jt = np.zeros(nx + npar)  # d t / d theta
+        self.dp = np.hstack([np.zeros((npar, nx)), np.eye(npar)])  # d p / d theta
+        self.event_times: list[np.ndarray] = []
+
+    def through_segment(self, J: np.ndarray, *, fixed_final_time: bool) -> None:
+        nx, npar = self.nx, self.npar
+        dH = -self.Jt if fixed_final_time else np.zeros_like(self.Jt)
+        d = (J[:, :nx] @ self.Jx + J[:, nx:nx + npar] @ self.dp
+             + np.outer(J[:, nx + npar], self.Jt) + np.outer(J[:, nx + npar + 1], dH))
+        self.Jx, self.Jt = d[:nx], self.Jt + d[nx]
+
+    def through_reset(self, Rx: np.ndarray, Rp: np.ndarray, Rt: np.ndarray) -> None:
+        self.Jx = Rx @ self.Jx + Rp @ self.dp + np.outer(Rt.ravel(), self.Jt)
+        self.event_times.append(self.Jt.copy())
+
+    def result(self, *, free_final_time: bool) -> Sensitivities:
+        nx = self.nx
+        E = np.array(self.event_times).reshape(len(self.event_times), nx + self.npar)
+        tf = self.Jt if free_final_time else np.zeros_like(self.Jt)
+        return Sensitivities(self.Jx[:, :nx], self.Jx[:, nx:], tf[:nx], tf[nx:], E[:, :nx],
+                             E[:, nx:])
 
 
 def _call(fn, system, mode, t, x, p, u, H):
@@ -268,8 +287,3 @@ def _finish(system, segments, events, p, u, x0, xf, tf, mode, status, opts, dens
         final_state=np.asarray(xf, dtype=float), t_final=float(tf), final_mode=mode,
         status=status, sensitivities=sens,
         stats={"segments": len(segments) - len(events), "events": len(events)})
-
-
-def check_event_name(system: HybridSystem, name: str) -> None:
-    if name not in system.event_names:
-        raise unknown_name("event", name, dict.fromkeys(system.event_names))
