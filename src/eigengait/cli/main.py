@@ -466,7 +466,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--models", metavar="A,B", help="only these zoo models")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_demo)
+    for register in _analysis_commands():
+        register(sub)
     return parser
+
+
+def _analysis_commands():
+    """``register(subparsers)`` functions of the analysis layers' commands."""
+    from eigengait.cli import modes_cmd
+
+    out = [modes_cmd.register]
+    try:  # the orbits commands arrive with the orbits layer
+        from eigengait.cli import orbits_cmd
+    except ImportError:
+        return out
+    return [*out, orbits_cmd.register]
 
 
 def _fail(message: str, code: int, as_json: bool, **extra: Any) -> int:
@@ -501,7 +515,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         extra = {"status": err.status}
         if partial is not None:
             with contextlib.suppress(Exception):
-                extra["partial"] = trajectory_summary(partial)
+                extra["partial"] = (partial.to_dict() if hasattr(partial, "to_dict")
+                                    else trajectory_summary(partial))
         return _fail(str(err), EXIT_SIMULATION, as_json, **extra)
     except ModelLoadError as err:
         return _fail(str(err), EXIT_MODEL, as_json)
