@@ -23,6 +23,9 @@ _REGISTRY: dict[str, str] = {
     "pantograph_leg": "eigengait.robots.pantograph_leg",
     "jumping_leg": "eigengait.robots.jumping_leg",
     "pslip_quadruped": "eigengait.robots.pslip_quadruped",
+    "rigid_slip": "eigengait.robots.rigid_slip",
+    "lls": "eigengait.robots.lls",
+    "bipedal_slip": "eigengait.robots.bipedal_slip",
 }
 
 

@@ -14,7 +14,8 @@ Rummel, Minekawa, Iida: "Running and walking with compliant legs", in Diehl & Mo
 ``l0 = 1 m``. The state adds ``x_foot``, the stance foot position (zero flow; set by the
 touchdown reset). The energy ``m (vx^2 + vy^2)/2 + m g y (+ k (l0 - l)^2 / 2 in stance)``
 is conserved in every mode and across the (lossless) transitions. A terminal ``fall``
-event ends a run whose mass reaches the ground in stance.
+event ends a run whose mass reaches the ground (in stance, or in flight from an apex below
+the touchdown height).
 
 Assumption: ``alpha0`` default 68 deg (1.1868 rad), in the self-stable range of the
 chapter at 5 m/s; ``g = 9.81 m/s^2``.
@@ -65,6 +66,8 @@ def build() -> HybridSystem:
     b.transition("liftoff", "stance", "flight", guard=leg - l0, direction="rising")
     b.transition("apex", "flight", "flight", guard=vy, direction="falling")
     b.transition("fall", "stance", None, guard=y, direction="falling")
+    # an apex below the touchdown height never touches down: it falls to the ground
+    b.transition("fall", "flight", None, guard=y, direction="falling")
     b.check_positive_definite("mass", m)
     b.output("energy", 0.5 * m * (vx**2 + vy**2) + m * g * y)
     b.output("leg_length", leg)

@@ -1,0 +1,288 @@
+"""Fixed points of a return map by damped Gauss-Newton, optionally with parameters as
+unknowns and extra conditions (an energy level, an apex speed).
+
+The unknowns are ``w = (z, q)``: the reduced section state ``z`` and the values ``q`` of
+the parameters named in ``free``. The equations are
+
+    P(z, p(q)) - z = 0                       (nz equations)
+    (h_j(x(z), p) - v_j) / max(1, |v_j|) = 0  (one per entry of ``fix``)
+
+where ``h_j`` is a state or a named output of the model (``"energy"``) at the section
+state. A conservative gait (SLIP) has a family of fixed points, one per energy level, so
+``P(z) - z`` alone is singular there and ``fix={"energy": E}`` selects one; the
+system may then have more equations than unknowns, which is consistent at a solution, so
+each step solves the linearised equations in the least-squares sense (``numpy.linalg.
+lstsq``, minimum norm if there are fewer). A backtracking line search halves the step when
+the residual grows or the trial state falls. This is the Newton iteration on return maps
+of the book's chapters (spec M2; Wisse et al. use it to 1e-9 on the compass gait, B2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from eigengait.errors import ModelError, unknown_name
+from eigengait.orbits.poincare import OrbitError, PoincareMap
+
+
+@dataclass(frozen=True)
+class NewtonOptions:
+    """Settings of :func:`find_fixed_point`.
+
+    ``tol``: convergence when the largest scaled residual is below it; ``max_iter``;
+    ``jacobian``: ``"exact"`` (simulation sensitivities) or ``"fd"`` (finite differences
+    with step ``fd_step``); ``min_step``: smallest line-search factor.
+    """
+
+    tol: float = 1e-10
+    max_iter: int = 30
+    jacobian: str = "exact"
+    fd_step: float = 1e-4
+    min_step: float = 1.0 / 64
+
+    def __post_init__(self) -> None:
+        if not 0 < self.tol < 1:
+            raise ModelError(f"NewtonOptions.tol must be in (0, 1), got {self.tol}")
+        if self.max_iter < 1:
+            raise ModelError(f"NewtonOptions.max_iter must be >= 1, got {self.max_iter}")
+        if self.jacobian not in ("exact", "fd"):
+            raise ModelError(f"NewtonOptions.jacobian must be 'exact' or 'fd', got "
+                             f"{self.jacobian!r}")
+        if not 0 < self.min_step <= 1:
+            raise ModelError(f"NewtonOptions.min_step must be in (0, 1], got {self.min_step}")
+
+
+@dataclass(frozen=True)
+class FixedPoint:
+    """A fixed point of a return map (or the best iterate of a failed search).
+
+    ``z`` (nz,) in ``coordinates``; ``state`` (nx,) the full section state; ``params``
+    (np,) with the solved values of the ``free`` parameters; ``period`` the time of one
+    map (all steps); ``jacobian`` (nz, nz) the exact ``dP/dz`` at ``z``; ``residual`` the
+    largest scaled residual; ``status`` ``"converged"``, ``"max_iter"`` or
+    ``"line_search_failed"`` with a ``message``; ``history`` the residual per iteration.
+    """
+
+    z: np.ndarray
+    coordinates: tuple[str, ...]
+    state: np.ndarray
+    state_names: tuple[str, ...]
+    params: np.ndarray
+    parameter_names: tuple[str, ...]
+    free: dict[str, float]
+    period: float
+    events: tuple[str, ...]
+    jacobian: np.ndarray
+    residual: float
+    iterations: int
+    status: str
+    message: str
+    history: tuple[float, ...] = field(default=())
+
+    @property
+    def converged(self) -> bool:
+        return self.status == "converged"
+
+    def state_dict(self) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(self.state_names, self.state, strict=True)}
+
+    def params_dict(self) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(self.parameter_names, self.params, strict=True)}
+
+    def as_dict(self) -> dict:
+        return {"fixed_point": dict(zip(self.coordinates, map(float, self.z), strict=True)),
+                "state": self.state_dict(), "free_params": dict(self.free),
+                "period": self.period, "events": list(self.events),
+                "residual": self.residual, "iterations": self.iterations,
+                "status": self.status, "message": self.message,
+                "jacobian": self.jacobian.tolist()}
+
+
+class FixConditions:
+    """Extra equations ``h_j(x, p) = v_j`` on the section state: states or outputs by
+    name. ``evaluate(x, p) -> (h (m,), dh/dx (m, nx), dh/dp (m, np))``."""
+
+    def __init__(self, pmap: PoincareMap, fix: Mapping[str, float] | None) -> None:
+        sys_ = pmap.system
+        self.names = tuple(fix or ())
+        self.targets = np.array([float(v) for v in (fix or {}).values()])
+        exprs = []
+        for name in self.names:
+            if name in sys_.state_names:
+                exprs.append(sys_.x[sys_.state_names.index(name)])
+            elif name in sys_.output_names(pmap.mode):
+                out = sys_.modes[pmap.mode].outputs.get(name, sys_.outputs.get(name))
+                exprs.append(ca.substitute(out, sys_.t, 0))
+            else:
+                raise unknown_name("state or output", name,
+                                   [*sys_.state_names, *sys_.output_names(pmap.mode)])
+        h = ca.vertcat(*exprs) if exprs else ca.SX(0, 1)
+        self._fn = ca.Function("fix", [sys_.x, sys_.p, sys_.u],
+                               [h, ca.jacobian(h, sys_.x), ca.jacobian(h, sys_.p)])
+        self._u = pmap.inputs
+        self.scale = np.maximum(1.0, np.abs(self.targets))
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def evaluate(self, x, p):
+        h, hx, hp = (np.array(v, dtype=float) for v in self._fn(x, p, self._u))
+        nx, npar = self._fn.size1_in(0), self._fn.size1_in(1)
+        return h.ravel(), hx.reshape(len(self), nx), hp.reshape(len(self), npar)
+
+    def batch(self, X, P):
+        """Rows of ``X`` (N, nx) and ``P`` (N, np): ``h (N, m), dh/dx (N, m, nx)``."""
+        n = X.shape[0]
+        if n == 0:
+            return np.zeros((0, len(self))), np.zeros((0, len(self), X.shape[1]))
+        h, hx, _ = self._fn.map(n)(X.T, P.T, np.tile(self._u.reshape(-1, 1), (1, n)))
+        m, nx = len(self), X.shape[1]
+        return (np.array(h, dtype=float).T.reshape(n, m),
+                np.array(hx, dtype=float).reshape(m, n, nx).transpose(1, 0, 2))
+
+
+def find_fixed_point(pmap: PoincareMap, guess=None, *, params=None, free: Sequence[str] = (),
+                     fix: Mapping[str, float] | None = None,
+                     options: NewtonOptions | None = None, throw: bool = True) -> FixedPoint:
+    """A fixed point ``P(z) = z`` of ``pmap`` by damped Gauss-Newton (see module doc).
+
+    Parameters
+    ----------
+    pmap:
+        The return map.
+    guess:
+        Start: reduced coordinates (nz,), a mapping of state names (others from the map's
+        base state), a :class:`FixedPoint`, or ``None`` (the map's guess).
+    params:
+        Parameter overrides (mapping) or a full vector.
+    free:
+        Parameter names solved for as unknowns.
+    fix:
+        Extra conditions ``name -> value`` on states or outputs at the section.
+    throw:
+        Raise :class:`OrbitError` (``status="not_converged"``, ``partial`` = the best
+        iterate as a :class:`FixedPoint`) if Newton fails; ``False`` returns it instead.
+
+    Raises
+    ------
+    OrbitError
+        The guess itself does not return to the section (``status`` ``"terminated"`` for a
+        fall, with the event named, or ``"section_not_reached"``), or no convergence.
+    """
+    opts = options or NewtonOptions()
+    p0 = pmap.param_vector(guess.params if isinstance(guess, FixedPoint) and params is None
+                           else params)
+    z0 = initial_z(pmap, guess)
+    names = pmap.system.parameter_names
+    for f in free:
+        if f not in names:
+            raise unknown_name("parameter", f, names)
+    idx = [names.index(f) for f in free]
+    fixes = FixConditions(pmap, fix)
+    nz = pmap.nz
+
+    def params_of(w):
+        p = p0.copy()
+        p[idx] = w[nz:]
+        return p
+
+    def system_at(w):
+        p = params_of(w)
+        z = w[:nz]
+        if opts.jacobian == "exact":
+            jac = pmap.jacobian(z, p, wrt=free)
+        else:
+            jac = pmap.jacobian_fd(z, p, wrt=free, h=opts.fd_step)
+        x = pmap.embed(z, p)
+        h, hx, hp = fixes.evaluate(x, p)
+        E = np.eye(pmap.system.nx)[:, list(pmap.reduction.kept)]
+        R = np.concatenate([jac.z - z, (h - fixes.targets) / fixes.scale])
+        J = np.block([[jac.A - np.eye(nz), jac.B],
+                      [(hx @ E) / fixes.scale[:, None], hp[:, idx] / fixes.scale[:, None]]])
+        return R, J, jac
+
+    w = np.concatenate([z0, p0[idx]])
+    R, J, jac = system_at(w)  # a failing guess raises here with the map's message
+    history = [float(np.abs(R).max())]
+    best = (history[0], w.copy(), jac)
+    status, message, it = "max_iter", "", 0
+    for it in range(1, opts.max_iter + 1):
+        res = float(np.abs(R).max())
+        if res <= opts.tol:
+            status, it = "converged", it - 1
+            break
+        step = np.linalg.lstsq(J, -R, rcond=None)[0]
+        lam, accepted, last_err = 1.0, False, ""
+        while lam >= opts.min_step:
+            trial = w + lam * step
+            try:
+                R_t, J_t, jac_t = system_at(trial)
+            except OrbitError as err:
+                last_err = str(err)
+                lam /= 2
+                continue
+            if np.abs(R_t).max() < res or res < 1e3 * opts.tol:
+                w, R, J, jac, accepted = trial, R_t, J_t, jac_t, True
+                break
+            lam /= 2
+        if not accepted:
+            status = "line_search_failed"
+            message = (f"Newton step {it} could not reduce the residual {res:.3g} (step "
+                       f"halved to {lam:.3g})" + (f"; last trial failed: {last_err}"
+                                                  if last_err else ""))
+            break
+        history.append(float(np.abs(R).max()))
+        if history[-1] < best[0]:
+            best = (history[-1], w.copy(), jac)
+    else:
+        if float(np.abs(R).max()) <= opts.tol:
+            status = "converged"
+        else:
+            message = (f"no convergence in {opts.max_iter} iterations (residual "
+                       f"{np.abs(R).max():.3g} > tol {opts.tol:g})")
+    if status == "converged":
+        best = (float(np.abs(R).max()), w, jac)
+        message = f"converged in {it} iterations (residual {best[0]:.3g})"
+    fp = _fixed_point(pmap, best, params_of(best[1]), free, it, status, message, history)
+    if status != "converged" and throw:
+        raise OrbitError(f"{pmap.system.name}: fixed point not found: {message}; best "
+                         f"iterate z = {np.array2string(fp.z, precision=8)} "
+                         f"({', '.join(fp.coordinates)})", status="not_converged", partial=fp)
+    return fp
+
+
+def initial_z(pmap: PoincareMap, guess) -> np.ndarray:
+    """Reduced start point from a guess (see :func:`find_fixed_point`)."""
+    if guess is None:
+        return pmap.reduce(pmap.base)
+    if isinstance(guess, FixedPoint):
+        return guess.z.copy()
+    if isinstance(guess, Mapping):
+        x = pmap.base.copy()
+        for k, v in guess.items():
+            if k not in pmap.system.state_names:
+                raise unknown_name("state", k, pmap.system.state_names)
+            x[pmap.system.state_names.index(k)] = float(v)
+        return pmap.reduce(x)
+    z = np.asarray(guess, dtype=float).ravel()
+    if z.size != pmap.nz:
+        raise ModelError(f"guess must have {pmap.nz} entries {list(pmap.coordinates)}, got "
+                         f"{z.size}")
+    return z
+
+
+def _fixed_point(pmap, best, p, free, it, status, message, history) -> FixedPoint:
+    res, w, jac = best
+    z = w[:pmap.nz]
+    ret = pmap.evaluate(z, p, throw=False)
+    sys_ = pmap.system
+    return FixedPoint(
+        z=z.copy(), coordinates=pmap.coordinates, state=pmap.embed(z, p),
+        state_names=sys_.state_names, params=p.copy(), parameter_names=sys_.parameter_names,
+        free={f: float(p[sys_.parameter_names.index(f)]) for f in free},
+        period=ret.period, events=ret.events, jacobian=jac.A.copy(), residual=float(res),
+        iterations=it, status=status, message=message, history=tuple(history))
