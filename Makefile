@@ -18,6 +18,7 @@ demo: $(BIN)/eigengait
 
 test: $(BIN)/eigengait
 	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff format --check src tests benchmarks
 	$(BIN)/python -m pytest -q
 
 test-slow: $(BIN)/eigengait

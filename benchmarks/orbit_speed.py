@@ -48,8 +48,9 @@ E0 = M * (0.5 * 5.0**2 + G * 1.0)
 def scipy_apex_map(z, k, alpha0):
     """Apex (y, vx) -> next apex with scipy; ``None`` if the stride fails."""
     try:
-        _, s = scipy_slip_stride(np.array([0.0, z[0], z[1], 0.0]), M, k, L0, alpha0, G,
-                                 method="DOP853", tol=TOL)
+        _, s = scipy_slip_stride(
+            np.array([0.0, z[0], z[1], 0.0]), M, k, L0, alpha0, G, method="DOP853", tol=TOL
+        )
     except (IndexError, ValueError):
         return None
     return s[1:3]
@@ -97,8 +98,7 @@ def scipy_fixed_point(z0, k, alpha0, max_iter=30, h=1e-6):
     for i in range(2):
         e = np.zeros(2)
         e[i] = h * max(1.0, abs(z[i]))
-        J[:, i] = (scipy_apex_map(z + e, k, alpha0) - scipy_apex_map(z - e, k, alpha0)) / (
-            2 * e[i])
+        J[:, i] = (scipy_apex_map(z + e, k, alpha0) - scipy_apex_map(z - e, k, alpha0)) / (2 * e[i])
     grad = np.array([M * G, M * z[1]])
     t = np.array([-grad[1], grad[0]]) / np.hypot(*grad)
     return z, float(t @ J @ t)
@@ -107,8 +107,9 @@ def scipy_fixed_point(z0, k, alpha0, max_iter=30, h=1e-6):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=100, help="grid points per axis")
-    parser.add_argument("--scipy-points", type=int, default=300,
-                        help="grid points of the scipy loop (0: all)")
+    parser.add_argument(
+        "--scipy-points", type=int, default=300, help="grid points of the scipy loop (0: all)"
+    )
     parser.add_argument("--repeat", type=int, default=20)
     args = parser.parse_args()
     opts = SimOptions(rtol=TOL, atol=TOL)
@@ -123,8 +124,7 @@ def main() -> None:
     alphas = np.radians(np.linspace(60, 75, args.n))
     newton = NewtonOptions(tol=NEWTON_TOL)
     t0 = time.perf_counter()
-    smap = stability_map(pm, ("k", ks), ("alpha0", alphas), fix={"energy": E0},
-                         options=newton)
+    smap = stability_map(pm, ("k", ks), ("alpha0", alphas), fix={"energy": E0}, options=newton)
     t_eg = time.perf_counter() - t0
 
     rng = np.random.default_rng(1)
@@ -149,8 +149,11 @@ def main() -> None:
             agree_st += int((abs(mu) < 1) == bool(smap.stable[j, i]))
 
     # Jacobian cost
-    fp_z = smap.Z[np.unravel_index(np.nanargmin(np.where(smap.found, smap.spectral_radius,
-                                                         np.inf)), smap.found.shape)]
+    fp_z = smap.Z[
+        np.unravel_index(
+            np.nanargmin(np.where(smap.found, smap.spectral_radius, np.inf)), smap.found.shape
+        )
+    ]
     z = fp_z.copy()
     p = pm.params
     t_map = best_of(lambda: pm.evaluate(z, p), args.repeat)
@@ -165,29 +168,42 @@ def main() -> None:
     fl = floquet_multipliers(pm, z, p, jacobian=exact)
 
     s = smap.summary()
-    print(f"SLIP stability map {args.n} x {args.n} in (k, alpha0) at E = {E0:.1f} J "
-          f"(apex 1 m, 5 m/s); rtol = atol = {TOL:g}, Newton tol {NEWTON_TOL:g}")
+    print(
+        f"SLIP stability map {args.n} x {args.n} in (k, alpha0) at E = {E0:.1f} J "
+        f"(apex 1 m, 5 m/s); rtol = atol = {TOL:g}, Newton tol {NEWTON_TOL:g}"
+    )
     print(f"  fixed points found {s['found']}, stable {s['stable']}; work {s['stats']}")
-    print(f"  eigengait, compiled + batched: {t_eg:8.2f} s  (one-off compile/load "
-          f"{t_setup:.2f} s, not included)")
+    print(
+        f"  eigengait, compiled + batched: {t_eg:8.2f} s  (one-off compile/load "
+        f"{t_setup:.2f} s, not included)"
+    )
     label = "all points" if n_sc == n_all else f"{n_sc} random points, extrapolated"
     print(f"  scipy loop (DOP853, FD Newton): {t_sc:8.2f} s  ({label})")
     print(f"  ratio scipy / eigengait: {t_sc / t_eg:.1f}x (target >= 20x)")
-    print(f"  agreement on the {n_sc} points: fixed point found/not found "
-          f"{agree_fp}/{n_sc}; stability verdict {agree_st}/{found_both}; largest fixed-point "
-          f"difference {max(mism, default=math.nan):.2e}")
-    print("\nReturn-map Jacobian (2 x 2 reduced, at a stable fixed point; best of "
-          f"{args.repeat})")
+    print(
+        f"  agreement on the {n_sc} points: fixed point found/not found "
+        f"{agree_fp}/{n_sc}; stability verdict {agree_st}/{found_both}; largest fixed-point "
+        f"difference {max(mism, default=math.nan):.2e}"
+    )
+    print(f"\nReturn-map Jacobian (2 x 2 reduced, at a stable fixed point; best of {args.repeat})")
     print(f"  one return, compiled          {t_map * 1e3:8.4f} ms")
-    print(f"  exact Jacobian, compiled      {t_jac * 1e3:8.4f} ms = {t_jac / t_map:5.2f} x "
-          f"one return = {t_jac / t_fd2:5.2f} x central FD (2nd order, {2 * pm.nz} returns) "
-          f"= {t_jac / t_fd4:5.3f} x 4th-order FD")
-    print(f"  exact Jacobian incl. all {slip.np} parameters, compiled {t_jac_p * 1e3:8.4f} ms "
-          f"= {t_jac_p / t_map:5.2f} x one return")
-    print(f"  CasADi VM: one return {t_map_vm * 1e3:.4f} ms, exact Jacobian "
-          f"{t_jac_vm * 1e3:.4f} ms = {t_jac_vm / t_map_vm:.2f} x one return")
-    print(f"  exact vs 4th-order FD Jacobian: max difference {np.abs(exact - fd).max():.2e}; "
-          f"non-trivial multiplier {fl.nontrivial[0].real:.6f}")
+    print(
+        f"  exact Jacobian, compiled      {t_jac * 1e3:8.4f} ms = {t_jac / t_map:5.2f} x "
+        f"one return = {t_jac / t_fd2:5.2f} x central FD (2nd order, {2 * pm.nz} returns) "
+        f"= {t_jac / t_fd4:5.3f} x 4th-order FD"
+    )
+    print(
+        f"  exact Jacobian incl. all {slip.np} parameters, compiled {t_jac_p * 1e3:8.4f} ms "
+        f"= {t_jac_p / t_map:5.2f} x one return"
+    )
+    print(
+        f"  CasADi VM: one return {t_map_vm * 1e3:.4f} ms, exact Jacobian "
+        f"{t_jac_vm * 1e3:.4f} ms = {t_jac_vm / t_map_vm:.2f} x one return"
+    )
+    print(
+        f"  exact vs 4th-order FD Jacobian: max difference {np.abs(exact - fd).max():.2e}; "
+        f"non-trivial multiplier {fl.nontrivial[0].real:.6f}"
+    )
 
 
 if __name__ == "__main__":

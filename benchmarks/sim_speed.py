@@ -114,45 +114,75 @@ def main() -> None:
     jx0 = jump.state_vector(spec["init"])
     ju = jump.input_vector(spec.get("inputs"))
     jp = jump.parameter_vector(spec.get("params"))
-    jfm = FlowMap(jump, t_final=spec["t_final"], mode=spec["mode"], options=opts,
-                  max_events=12, compile=True)
+    jfm = FlowMap(
+        jump, t_final=spec["t_final"], mode=spec["mode"], options=opts, max_events=12, compile=True
+    )
     jres = jfm(jx0, jp, ju)
-    ref = simulate_reference(jump, jx0, params=jp, inputs=ju, mode=spec["mode"],
-                             t_final=spec["t_final"], rtol=TOL, atol=TOL)
+    ref = simulate_reference(
+        jump,
+        jx0,
+        params=jp,
+        inputs=ju,
+        mode=spec["mode"],
+        t_final=spec["t_final"],
+        rtol=TOL,
+        atol=TOL,
+    )
     jmismatch = np.abs(jres.final_state - ref.final_state).max()
     t_jump = best_of(lambda: jfm(jx0, jp, ju), args.repeat)
     t_jump_scipy = best_of(
-        lambda: simulate_reference(jump, jx0, params=jp, inputs=ju, mode=spec["mode"],
-                                   t_final=spec["t_final"], rtol=TOL, atol=TOL),
-        max(3, args.repeat // 5))
+        lambda: simulate_reference(
+            jump,
+            jx0,
+            params=jp,
+            inputs=ju,
+            mode=spec["mode"],
+            t_final=spec["t_final"],
+            rtol=TOL,
+            atol=TOL,
+        ),
+        max(3, args.repeat // 5),
+    )
 
     rows = [
         ("SLIP stride, scipy solve_ivp RK45 (default; numpy callbacks)", t_scipy, 1.0),
-        ("SLIP stride, scipy solve_ivp DOP853 (order 8; numpy callbacks)", t_dop,
-         t_scipy / t_dop),
+        ("SLIP stride, scipy solve_ivp DOP853 (order 8; numpy callbacks)", t_dop, t_scipy / t_dop),
         ("SLIP stride, eigengait CasADi VM", t_vm, t_scipy / t_vm),
         ("SLIP stride, eigengait compiled, single call", t_single, t_scipy / t_single),
-        (f"SLIP stride, eigengait compiled, batch of {args.batch} (per stride)", t_batch,
-         t_scipy / t_batch),
-        (f"jumping-leg hop ({len(jres.events)} events), scipy solve_ivp DOP853 (CasADi rhs)",
-         t_jump_scipy,
-         1.0),
+        (
+            f"SLIP stride, eigengait compiled, batch of {args.batch} (per stride)",
+            t_batch,
+            t_scipy / t_batch,
+        ),
+        (
+            f"jumping-leg hop ({len(jres.events)} events), scipy solve_ivp DOP853 (CasADi rhs)",
+            t_jump_scipy,
+            1.0,
+        ),
         ("jumping-leg hop, eigengait compiled, single call", t_jump, t_jump_scipy / t_jump),
     ]
     print(f"tolerance rtol = atol = {TOL:g}; best of {args.repeat} runs\n")
     print(f"{'case':72s} {'time':>12s} {'speed-up':>10s}")
     for name, t, ratio in rows:
         print(f"{name:72s} {t * 1e3:9.4f} ms {ratio:9.1f}x")
-    print(f"\nexact stride Jacobian (d xf / d (x0, p), compiled): {t_jac * 1e3:.4f} ms = "
-          f"{t_jac / t_single:.2f} x one stride")
-    print("SLIP stride error against DOP853 at 1e-13: "
-          + ", ".join(f"{k} {v:.1e}" for k, v in err.items()))
+    print(
+        f"\nexact stride Jacobian (d xf / d (x0, p), compiled): {t_jac * 1e3:.4f} ms = "
+        f"{t_jac / t_single:.2f} x one stride"
+    )
+    print(
+        "SLIP stride error against DOP853 at 1e-13: "
+        + ", ".join(f"{k} {v:.1e}" for k, v in err.items())
+    )
     print(f"jumping leg: eigengait vs scipy reference final state {jmismatch:.2e}")
-    print("\ntargets (against scipy's default RK45, the same 5(4) Runge-Kutta pair as CasADi's "
-          "erk): batched >= 30x, single call >= 10x, Jacobian <= 4x one stride")
-    print(f"ratios vs RK45:   batched {t_scipy / t_batch:.1f}x, single "
-          f"{t_scipy / t_single:.1f}x, Jacobian {t_jac / t_single:.2f}x, jumping leg "
-          f"{t_jump_scipy / t_jump:.1f}x (scipy on the CasADi right-hand side)")
+    print(
+        "\ntargets (against scipy's default RK45, the same 5(4) Runge-Kutta pair as CasADi's "
+        "erk): batched >= 30x, single call >= 10x, Jacobian <= 4x one stride"
+    )
+    print(
+        f"ratios vs RK45:   batched {t_scipy / t_batch:.1f}x, single "
+        f"{t_scipy / t_single:.1f}x, Jacobian {t_jac / t_single:.2f}x, jumping leg "
+        f"{t_jump_scipy / t_jump:.1f}x (scipy on the CasADi right-hand side)"
+    )
     print(f"ratios vs DOP853: batched {t_dop / t_batch:.1f}x, single {t_dop / t_single:.1f}x")
 
 

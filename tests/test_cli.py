@@ -78,14 +78,18 @@ def test_model_show_slip(capsys):
     code, doc, _ = run_json(capsys, "model", "show", "slip")
     assert code == 0
     params = {p["name"]: p for p in doc["parameters"]}
-    assert params["k"] == {"name": "k", "default": 20000.0, "unit": "N/m",
-                           "doc": "leg stiffness"}
+    assert params["k"] == {"name": "k", "default": 20000.0, "unit": "N/m", "doc": "leg stiffness"}
     states = {s["name"]: s for s in doc["states"]}
     assert states["vx"]["default"] == 5.0 and states["vx"]["unit"] == "m/s"
-    assert {"name": "touchdown", "source": "flight", "target": "stance",
-            "direction": "falling"} in doc["events"]
-    assert {"name": "fall", "source": "stance", "target": None,
-            "direction": "falling"} in doc["events"]
+    assert {
+        "name": "touchdown",
+        "source": "flight",
+        "target": "stance",
+        "direction": "falling",
+    } in doc["events"]
+    assert {"name": "fall", "source": "stance", "target": None, "direction": "falling"} in doc[
+        "events"
+    ]
     outputs = {o["name"]: o for o in doc["outputs"]}
     assert "energy" in outputs and outputs["F_leg"]["modes"] == ["flight", "stance"]
     assert [m["name"] for m in doc["modes"]] == ["flight", "stance"]
@@ -97,8 +101,9 @@ def test_model_show_slip(capsys):
 
 
 def test_model_options_are_matched_against_the_module(capsys, fake_models):
-    code, doc, _ = run_json(capsys, "model", "show", "fake_robot", "--option",
-                            "ground=RIGID,gravity=false")
+    code, doc, _ = run_json(
+        capsys, "model", "show", "fake_robot", "--option", "ground=RIGID,gravity=false"
+    )
     assert code == 0
     assert fake_models.calls[-1] == {"ground": "rigid", "gravity": False}
     assert doc["build_options"] == {"ground": "rigid", "gravity": False}
@@ -125,7 +130,10 @@ def test_simulate_slip_to_apex(capsys):
     assert code == 0
     assert [e["name"] for e in doc["events"]] == ["touchdown", "liftoff", "apex"]
     assert [(e["source"], e["target"]) for e in doc["events"]] == [
-        ("flight", "stance"), ("stance", "flight"), ("flight", "flight")]
+        ("flight", "stance"),
+        ("stance", "flight"),
+        ("flight", "flight"),
+    ]
     assert doc["status"] == "event" and doc["final_mode"] == "flight"
     assert doc["final_state"]["vy"] == pytest.approx(0.0, abs=1e-9)
     assert doc["t_final"] == pytest.approx(doc["events"][-1]["time"], abs=1e-14)
@@ -145,8 +153,18 @@ def test_simulate_slip_to_apex(capsys):
 
 def test_simulate_set_input_and_method(capsys):
     code, base, _ = run_json(capsys, *SLIP_APEX)
-    code, stiff, _ = run_json(capsys, *SLIP_APEX, "--set", "k=30000", "--set", "m=70",
-                              "--method", "rosenbrock", "--rtol", "1e-9")
+    code, stiff, _ = run_json(
+        capsys,
+        *SLIP_APEX,
+        "--set",
+        "k=30000",
+        "--set",
+        "m=70",
+        "--method",
+        "rosenbrock",
+        "--rtol",
+        "1e-9",
+    )
     assert code == 0
     assert stiff["params"]["k"] == 30000.0 and stiff["params"]["m"] == 70.0
     assert stiff["sim_options"]["method"] == "rosenbrock"
@@ -195,8 +213,17 @@ def test_simulate_plot_and_animation(capsys, tmp_path):
     from PIL import Image
 
     png, gif = tmp_path / "run.png", tmp_path / "run.gif"
-    code, doc, _ = run_json(capsys, "simulate", "bouncing_ball", "--t-final", "1.5",
-                            "--plot", str(png), "--animate", str(gif))
+    code, doc, _ = run_json(
+        capsys,
+        "simulate",
+        "bouncing_ball",
+        "--t-final",
+        "1.5",
+        "--plot",
+        str(png),
+        "--animate",
+        str(gif),
+    )
     assert code == 0
     assert doc["files"] == {"plot": str(png), "animate": str(gif)}
     assert png.stat().st_size > 1000 and gif.stat().st_size > 1000
@@ -238,25 +265,29 @@ def test_event_not_reached_exits_3(capsys, tmp_path):
     assert doc["error"]["partial"]["t_final"] == pytest.approx(0.05)
     assert doc["error"]["partial"]["events"] == []
     # the run so far is still drawn, to show what went wrong
-    code, out, err = run(capsys, *SLIP_APEX, "--t-max", "0.05", "--plot",
-                         str(tmp_path / "partial.png"))
+    code, out, err = run(
+        capsys, *SLIP_APEX, "--t-max", "0.05", "--plot", str(tmp_path / "partial.png")
+    )
     assert code == 3 and out == ""
     assert (tmp_path / "partial.png").stat().st_size > 1000
 
 
-@pytest.mark.parametrize(("argv", "fragment"), [
-    (["simulate", "slip"], "one of the arguments --until --t-final is required"),
-    (["simulate", "slip", "--until", "apex", "--t-final", "1"], "not allowed with"),
-    (["simulate", "slip", "--t-final", "1", "--t-max", "2"], "--t-max applies only"),
-    (["simulate", "slip", "--until", "apexx"], "unknown event 'apexx'"),
-    (["simulate", "slip", "--t-final", "1", "--mode", "air"], "unknown mode 'air'"),
-    (["simulate", "slip", "--t-final", "1", "--rtol", "2"], "rtol"),
-    (["simulate", "slip", "--t-final", "1", "--out", "x.csv"], "--out"),
-    (["simulate", "slip", "--t-final", "1", "--animate", "x.mp4"], "--animate"),
-    (["simulate", "slip", "--t-final", "1", "--init", "y"], "expected name=value"),
-    (["simulate", "slip", "--t-final", "1", "--set", "k=1,k=2"], "given twice"),
-    (["frobnicate"], "invalid choice"),
-])
+@pytest.mark.parametrize(
+    ("argv", "fragment"),
+    [
+        (["simulate", "slip"], "one of the arguments --until --t-final is required"),
+        (["simulate", "slip", "--until", "apex", "--t-final", "1"], "not allowed with"),
+        (["simulate", "slip", "--t-final", "1", "--t-max", "2"], "--t-max applies only"),
+        (["simulate", "slip", "--until", "apexx"], "unknown event 'apexx'"),
+        (["simulate", "slip", "--t-final", "1", "--mode", "air"], "unknown mode 'air'"),
+        (["simulate", "slip", "--t-final", "1", "--rtol", "2"], "rtol"),
+        (["simulate", "slip", "--t-final", "1", "--out", "x.csv"], "--out"),
+        (["simulate", "slip", "--t-final", "1", "--animate", "x.mp4"], "--animate"),
+        (["simulate", "slip", "--t-final", "1", "--init", "y"], "expected name=value"),
+        (["simulate", "slip", "--t-final", "1", "--set", "k=1,k=2"], "given twice"),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line(capsys, argv, fragment):
     code, out, err = run(capsys, *argv)
     assert code == 2 and out == ""
@@ -265,7 +296,10 @@ def test_bad_input_exits_2_with_one_line(capsys, argv, fragment):
 
 def test_parse_assignments():
     assert parse_assignments(["a=1, b=-2e3", "c=0.5,"], "--set") == {
-        "a": 1.0, "b": -2000.0, "c": 0.5}
+        "a": 1.0,
+        "b": -2000.0,
+        "c": 0.5,
+    }
     with pytest.raises(ModelError, match="finite"):
         parse_assignments(["a=nan"], "--set")
 
@@ -279,22 +313,34 @@ def test_help_and_version_exit_0(capsys):
 
 # -- the real entry point and the demo -----------------------------------------------------
 def test_entry_point_in_a_subprocess():
-    proc = subprocess.run([sys.executable, "-m", "eigengait.cli.main", "models", "--json"],
-                          capture_output=True, text=True, timeout=120, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-m", "eigengait.cli.main", "models", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)  # stdout is pure JSON
     assert "slip" in [m["name"] for m in doc["models"]]
     assert "Traceback" not in proc.stderr
-    proc = subprocess.run([sys.executable, "-m", "eigengait.cli.main", *SLIP_APEX, "--json"],
-                          capture_output=True, text=True, timeout=120, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-m", "eigengait.cli.main", *SLIP_APEX, "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
     assert proc.returncode == 0, proc.stderr
     assert [e["name"] for e in json.loads(proc.stdout)["events"]] == [
-        "touchdown", "liftoff", "apex"]
+        "touchdown",
+        "liftoff",
+        "apex",
+    ]
 
 
 def test_demo_quick_writes_index_figures_and_animations(capsys, tmp_path):
-    code, doc, _ = run_json(capsys, "demo", "--out", str(tmp_path), "--quick",
-                            "--no-progress")
+    code, doc, _ = run_json(capsys, "demo", "--out", str(tmp_path), "--quick", "--no-progress")
     assert code == 0
     assert (tmp_path / "index.html").is_file() and (tmp_path / "summary.json").is_file()
     assert json.loads((tmp_path / "summary.json").read_text())["runs"] == doc["runs"]
@@ -313,9 +359,16 @@ def test_demo_quick_writes_index_figures_and_animations(capsys, tmp_path):
 
 
 def test_demo_skips_broken_models(capsys, tmp_path, fake_models):
-    code, doc, _ = run_json(capsys, "demo", "--out", str(tmp_path), "--quick",
-                            "--no-progress", "--models", "bouncing_ball,broken_robot,"
-                            "fake_robot,nope")
+    code, doc, _ = run_json(
+        capsys,
+        "demo",
+        "--out",
+        str(tmp_path),
+        "--quick",
+        "--no-progress",
+        "--models",
+        "bouncing_ball,broken_robot,fake_robot,nope",
+    )
     assert code == 0
     skipped = {s["model"]: s["reason"] for s in doc["skipped"]}
     assert set(skipped) == {"broken_robot", "fake_robot", "nope"}

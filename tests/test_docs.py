@@ -9,12 +9,16 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-BLOCKS = [(path, i, code) for path in DOCS
-          for i, code in enumerate(re.findall(r"```python\n(.*?)```", path.read_text(), re.S))]
+BLOCKS = [
+    (path, i, code)
+    for path in DOCS
+    for i, code in enumerate(re.findall(r"```python\n(.*?)```", path.read_text(), re.S))
+]
 
 
-@pytest.mark.parametrize(("path", "index", "code"), BLOCKS,
-                         ids=[f"{p.name}-{i}" for p, i, _ in BLOCKS])
+@pytest.mark.parametrize(
+    ("path", "index", "code"), BLOCKS, ids=[f"{p.name}-{i}" for p, i, _ in BLOCKS]
+)
 def test_example_runs(path, index, code, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     exec(compile(code, f"{path.name}[{index}]", "exec"), {"__name__": "__doc_example__"})

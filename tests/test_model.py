@@ -69,8 +69,12 @@ def test_point_jacobian_matches_finite_differences():
     p = [1.0, 1.0, 0.5, 0.4, 0.0, 0.0]
     q0 = np.array([0.3, -0.7])
     h = 1e-6
-    fd = np.column_stack([(np.array(pos(q0 + h * e, p)) - np.array(pos(q0 - h * e, p))).ravel()
-                          / (2 * h) for e in np.eye(2)])
+    fd = np.column_stack(
+        [
+            (np.array(pos(q0 + h * e, p)) - np.array(pos(q0 - h * e, p))).ravel() / (2 * h)
+            for e in np.eye(2)
+        ]
+    )
     np.testing.assert_allclose(np.array(jac(q0, p)), fd, rtol=1e-8, atol=1e-9)
 
 
@@ -132,8 +136,10 @@ def test_series_elastic_actuator_with_motor_inertia_and_pd_loop_settles_at_the_s
     U = series_elastic_potential(k, th, q)
     tau_s = ca.gradient(U, th)  # spring torque on the motor, k (theta - q)
     link_acc = -ca.gradient(U, q) / 0.01 - 0.05 * qd
-    b.mode("run", flow=[qd, thd, link_acc,
-                        motor_pd_dynamics(0.02, 5.0, 0.5, th, thd, theta_des, tau_s)])
+    b.mode(
+        "run",
+        flow=[qd, thd, link_acc, motor_pd_dynamics(0.02, 5.0, 0.5, th, thd, theta_des, tau_s)],
+    )
     sea = b.build()
     traj = simulate(sea, t_final=20.0)
     np.testing.assert_allclose(traj.final_state[:2], [0.4, 0.4], atol=1e-6)

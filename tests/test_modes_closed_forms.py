@@ -26,8 +26,13 @@ REST = {"theta1": 0.0, "theta2": 0.0}
 
 def _matched(rng):
     k1 = rng.uniform(0.5, 5.0)
-    return {"m_t": rng.uniform(0.1, 3.0), "m_l": 0.0, "l": rng.uniform(0.02, 0.5),
-            "k1": k1, "k2": k1}
+    return {
+        "m_t": rng.uniform(0.1, 3.0),
+        "m_l": 0.0,
+        "l": rng.uniform(0.02, 0.5),
+        "k1": k1,
+        "k2": k1,
+    }
 
 
 @pytest.fixture(scope="module")
@@ -53,8 +58,7 @@ def test_eq12_constant_eigenvectors_and_eq13_eigenvalues(tsl):
         order = np.argsort(ref)
         for i, col in enumerate(order):  # ascending eigenvalue i <-> column col of eq. 12
             worst_angle = max(worst_angle, angle_between(m.eigenvectors[:, i], W12[:, col]))
-        worst_lam = max(worst_lam, float(np.max(np.abs(m.eigenvalues - ref[order]) /
-                                                ref[order])))
+        worst_lam = max(worst_lam, float(np.max(np.abs(m.eigenvalues - ref[order]) / ref[order])))
         done += 1
     assert worst_angle < 1e-12, worst_angle
     assert worst_lam < 1e-12, worst_lam
@@ -63,8 +67,9 @@ def test_eq12_constant_eigenvectors_and_eq13_eigenvalues(tsl):
 def test_eq12_fails_off_the_matched_design(tsl):
     """The same check is not passed with m_l = 0.05 kg (the angle exceeds 1e-3 rad)."""
     m = linear_modes(tsl, (-0.6, 0.5), params={"m_l": 0.05})
-    worst = max(min(angle_between(m.eigenvectors[:, i], W12[:, j]) for j in range(2))
-                for i in range(2))
+    worst = max(
+        min(angle_between(m.eigenvectors[:, i], W12[:, j]) for j in range(2)) for i in range(2)
+    )
     assert worst > 1e-3
 
 
@@ -79,8 +84,9 @@ def test_eq18_modal_inertia_and_eq19_elastic_force(tsl):
         z = rng.uniform(-1.5, 1.5, 2)
         scale = 2 * par["m_t"] * par["l"] ** 2
         M18 = np.diag([1 - math.cos(2 * z[0]), 1 + math.cos(2 * z[0])]) * scale
-        np.testing.assert_allclose(md.evaluate("inertia", z, params=par), M18, rtol=0,
-                                   atol=1e-12 * scale)
+        np.testing.assert_allclose(
+            md.evaluate("inertia", z, params=par), M18, rtol=0, atol=1e-12 * scale
+        )
         f19 = md.evaluate("elastic_force", z, params=par, inputs=REST)
         np.testing.assert_allclose(f19, 2 * par["k1"] * z, rtol=1e-12, atol=1e-15)
 
@@ -100,13 +106,21 @@ def _family(rng):
     """Random fixed parameters (l1 >= l3 so that m3 of eq. 24 is positive) and the matched
     family of eqs. 20, 21 and 24."""
     l3 = rng.uniform(0.03, 0.1)
-    par = {"m_t": rng.uniform(0.2, 2.0), "m1": rng.uniform(0.05, 0.5),
-           "m2": rng.uniform(0.05, 0.5), "l1": l3 * rng.uniform(1.0, 1.5), "l3": l3,
-           "k_lin": rng.uniform(0.5, 5.0), "k_cub": 0.0, "beta": rng.uniform(0.5, 1.5)}
+    par = {
+        "m_t": rng.uniform(0.2, 2.0),
+        "m1": rng.uniform(0.05, 0.5),
+        "m2": rng.uniform(0.05, 0.5),
+        "l1": l3 * rng.uniform(1.0, 1.5),
+        "l3": l3,
+        "k_lin": rng.uniform(0.5, 5.0),
+        "k_cub": 0.0,
+        "beta": rng.uniform(0.5, 1.5),
+    }
     par["I2c"] = par["m2"] * (par["l1"] + par["l3"]) ** 2 / 12
     par["m3"] = pantograph.m3_eq24(par["m1"], par["m2"], par["l1"], par["l3"])
-    total = pantograph.inertia_sum_eq20(par["m1"], par["m2"], par["m3"], par["l1"],
-                                        par["l3"], par["I2c"])
+    total = pantograph.inertia_sum_eq20(
+        par["m1"], par["m2"], par["m3"], par["l1"], par["l3"], par["I2c"]
+    )
     par.update(I1c=0.4 * total, I3c=0.6 * total, alpha=pantograph.alpha_eq21(par["beta"]))
     return par
 
@@ -127,14 +141,20 @@ def test_eq22_eigenvectors_and_eq23_elastic_force(pan):
             m = linear_modes(pan, q, params=par)
             if np.diff(m.eigenvalues)[0] < 1e-3 * m.eigenvalues.max():
                 continue  # a crossing: any vector is an eigenvector there
-            worst = max(min(angle_between(m.eigenvectors[:, i], W[:, j]) for j in range(2))
-                        for i in range(2))
+            worst = max(
+                min(angle_between(m.eigenvectors[:, i], W[:, j]) for j in range(2))
+                for i in range(2)
+            )
             assert worst < 1e-12
         md = modal_dynamics(pan, W)
         for z in rng.uniform(-1.0, 1.0, (5, 2)):
             ref = pantograph.modal_elastic_force_eq23(z, k_lin=par["k_lin"], beta=par["beta"])
-            np.testing.assert_allclose(md.evaluate("elastic_force", z, params=par,
-                                                   inputs=REST), ref, rtol=1e-12, atol=1e-15)
+            np.testing.assert_allclose(
+                md.evaluate("elastic_force", z, params=par, inputs=REST),
+                ref,
+                rtol=1e-12,
+                atol=1e-15,
+            )
 
 
 def test_eq22_with_symbolic_beta(pan):
@@ -160,7 +180,9 @@ def test_remark3_gravity_invariance_eq24(pan):
         for z2 in np.linspace(-1.0, 1.0, 9):
             assert abs(md.evaluate("gravity_force", [0.0, z2], params=par)[0]) < 1e-14
             z = rng.uniform(-1, 1, 2)
-            assert abs(md.evaluate("coriolis_force", z, [0.0, rng.uniform(-5, 5)],
-                                   params=par)[0]) < 1e-14
+            assert (
+                abs(md.evaluate("coriolis_force", z, [0.0, rng.uniform(-5, 5)], params=par)[0])
+                < 1e-14
+            )
         off = dict(par, m3=1.1 * par["m3"])
         assert abs(md.evaluate("gravity_force", [0.0, 0.5], params=off)[0]) > 1e-4

@@ -45,8 +45,7 @@ def random_pencil(rng, n, nz):
     C = rng.normal(size=(n, n))
     K = A @ A.T + ca.DM.eye(n) + ca.sin(z[0]) * ca.DM(0.1 * (C + C.T))
     M = B @ B.T + 0.5 * ca.DM.eye(n)
-    return ca.Function("pencil", [z], [M, K, ca.jacobian(ca.vec(M), z),
-                                       ca.jacobian(ca.vec(K), z)])
+    return ca.Function("pencil", [z], [M, K, ca.jacobian(ca.vec(M), z), ca.jacobian(ca.vec(K), z)])
 
 
 @pytest.mark.parametrize("n,nz", [(2, 2), (3, 4), (5, 3)])
@@ -75,8 +74,9 @@ def test_random_pencils_closed_form_ad_fd(n, nz, normalize):
             if normalize == "unit":
                 np.testing.assert_allclose(w @ dw, 0.0, atol=1e-13)
             else:
-                np.testing.assert_allclose(2 * w @ M @ dw + np.einsum("i,kij,j->k", w, dM, w),
-                                           0.0, atol=1e-12)
+                np.testing.assert_allclose(
+                    2 * w @ M @ dw + np.einsum("i,kij,j->k", w, dM, w), 0.0, atol=1e-12
+                )
 
 
 def test_closed_form_is_wrong_without_the_row_replacement():
@@ -98,16 +98,41 @@ def test_closed_form_is_wrong_without_the_row_replacement():
 
 
 ZOO = [
-    ("two_segment_leg/polar", lambda: two_seg.build(), {"q1": -0.5, "q2": 0.6},
-     dict(task="polar"), ["m_l", "k2", "l", "m_t"]),
-    ("two_segment_leg/hip", lambda: two_seg.build(), {"q1": -0.9, "q2": 0.2},
-     dict(task="hip"), ["m_l", "k1"]),
-    ("pantograph/joint", lambda: pantograph.build(case=2), {"q1": -0.3, "q2": 0.4}, {},
-     ["I1c", "alpha", "m3", "beta"]),
-    ("pantograph/polar+gravity", lambda: pantograph.build(case=1), {"q1": -0.2, "q2": 0.5},
-     dict(task="polar", options=ModeOptions(with_gravity=True)), ["m3", "k_cub"]),
-    ("jumping_leg/stance", lambda: robots.get("jumping_leg"),
-     jumping_leg_stance_configuration(1.1, 0.2), dict(stance="foot"), ["m_1", "I_2", "k"]),
+    (
+        "two_segment_leg/polar",
+        lambda: two_seg.build(),
+        {"q1": -0.5, "q2": 0.6},
+        dict(task="polar"),
+        ["m_l", "k2", "l", "m_t"],
+    ),
+    (
+        "two_segment_leg/hip",
+        lambda: two_seg.build(),
+        {"q1": -0.9, "q2": 0.2},
+        dict(task="hip"),
+        ["m_l", "k1"],
+    ),
+    (
+        "pantograph/joint",
+        lambda: pantograph.build(case=2),
+        {"q1": -0.3, "q2": 0.4},
+        {},
+        ["I1c", "alpha", "m3", "beta"],
+    ),
+    (
+        "pantograph/polar+gravity",
+        lambda: pantograph.build(case=1),
+        {"q1": -0.2, "q2": 0.5},
+        dict(task="polar", options=ModeOptions(with_gravity=True)),
+        ["m3", "k_cub"],
+    ),
+    (
+        "jumping_leg/stance",
+        lambda: robots.get("jumping_leg"),
+        jumping_leg_stance_configuration(1.1, 0.2),
+        dict(stance="foot"),
+        ["m_1", "I_2", "k"],
+    ),
 ]
 
 
@@ -119,11 +144,16 @@ def test_zoo_legs_closed_form_ad_fd(case):
     _, build, q, kw, names = case
     system = build()
     for wrt in ("configuration", names):
-        res = {m: mode_derivatives(system, q, wrt=wrt, method=m, **kw)
-               for m in ("closed_form", "ad", "fd")}
+        res = {
+            m: mode_derivatives(system, q, wrt=wrt, method=m, **kw)
+            for m in ("closed_form", "ad", "fd")
+        }
         cf = res["closed_form"]
-        assert cf.d_eigenvectors.shape == (cf.eigenvalues.size, cf.eigenvectors.shape[0],
-                                           len(cf.variables))
+        assert cf.d_eigenvectors.shape == (
+            cf.eigenvalues.size,
+            cf.eigenvectors.shape[0],
+            len(cf.variables),
+        )
         for m in ("ad", "fd"):
             assert_scaled(cf.d_eigenvalues, res[m].d_eigenvalues, f"{wrt} dlambda vs {m}")
             assert_scaled(cf.d_eigenvectors, res[m].d_eigenvectors, f"{wrt} dw vs {m}")
@@ -132,8 +162,9 @@ def test_zoo_legs_closed_form_ad_fd(case):
 
 def test_jumping_leg_stance_modes_do_not_depend_on_the_base_position():
     """Translating the whole stance changes nothing: dw/dx_b = dlambda/dx_b = 0 (1e-12)."""
-    d = mode_derivatives(robots.get("jumping_leg"), jumping_leg_stance_configuration(),
-                         stance="foot")
+    d = mode_derivatives(
+        robots.get("jumping_leg"), jumping_leg_stance_configuration(), stance="foot"
+    )
     base = [d.variables.index("x_b1"), d.variables.index("x_b2")]
     assert np.abs(d.d_eigenvectors[:, :, base]).max() < 1e-12
     assert np.abs(d.d_eigenvalues[:, base]).max() < 1e-9
@@ -151,9 +182,13 @@ def test_direction_coordinates_jacobian():
         np.testing.assert_allclose(H @ w, 0.0, atol=1e-12)
         np.testing.assert_allclose(direction_coordinates(3 * r, r)[0], 0.0, atol=1e-14)
         h = 1e-6
-        fd = np.column_stack([(direction_coordinates(w + h * e, r)[0]
-                               - direction_coordinates(w - h * e, r)[0]) / (2 * h)
-                              for e in np.eye(n)])
+        fd = np.column_stack(
+            [
+                (direction_coordinates(w + h * e, r)[0] - direction_coordinates(w - h * e, r)[0])
+                / (2 * h)
+                for e in np.eye(n)
+            ]
+        )
         np.testing.assert_allclose(H, fd, atol=1e-8)
     y, _ = direction_coordinates([np.cos(0.4), np.sin(0.4)], [1.0, 0.0])
     assert y[0] == pytest.approx(0.4, abs=1e-15)

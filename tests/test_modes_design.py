@@ -24,8 +24,11 @@ from eigengait.modes import (
 from eigengait.robots import pantograph_leg as pantograph
 from eigengait.robots import two_segment_leg as two_seg
 
-CONFIGS = [{"q1": -a / 2 + b, "q2": a / 2 + b} for a in np.radians([40.0, 80.0, 120.0])
-           for b in np.radians([-20.0, 0.0, 20.0])]
+CONFIGS = [
+    {"q1": -a / 2 + b, "q2": a / 2 + b}
+    for a in np.radians([40.0, 80.0, 120.0])
+    for b in np.radians([-20.0, 0.0, 20.0])
+]
 REST = {"theta1": 0.0, "theta2": 0.0}
 
 
@@ -39,8 +42,13 @@ def test_two_segment_leg_recovers_zeta1(tsl, start):
     """zeta_1 = (m_l, k2/k1) -> (0, 1) (section IV-A) from three wrong starts, with m_l
     bounded below by 0; eq. 8 falls to below 1e-20; the task-space eigenvectors are the
     unit vectors e_1, e_2 at every configuration of Q (1e-12 rad)."""
-    res = match_design(tsl, ["m_l", "k2"], CONFIGS, start={"m_l": start[0], "k2": start[1]},
-                       bounds={"m_l": (0.0, None)})
+    res = match_design(
+        tsl,
+        ["m_l", "k2"],
+        CONFIGS,
+        start={"m_l": start[0], "k2": start[1]},
+        bounds={"m_l": (0.0, None)},
+    )
     k1 = tsl.parameter_vector()[tsl.parameter_names.index("k1")]
     assert res.parameters["m_l"] == pytest.approx(0.0, abs=1e-9)
     assert res.parameters["k2"] / k1 == pytest.approx(1.0, rel=1e-9)
@@ -58,13 +66,21 @@ def test_two_segment_leg_without_bounds_also_converges(tsl):
 def _random_fixed(rng, beta):
     """Random fixed parameters of the pantograph (linear springs, as in IV-B 1)."""
     l3 = rng.uniform(0.03, 0.08)
-    par = {"m_t": rng.uniform(0.2, 2.0), "m1": rng.uniform(0.05, 0.3),
-           "m2": rng.uniform(0.05, 0.3), "m3": rng.uniform(0.05, 0.3),
-           "l1": l3 * rng.uniform(1.0, 1.5), "l3": l3, "k_lin": rng.uniform(0.5, 5.0),
-           "k_cub": 0.0, "beta": beta}
+    par = {
+        "m_t": rng.uniform(0.2, 2.0),
+        "m1": rng.uniform(0.05, 0.3),
+        "m2": rng.uniform(0.05, 0.3),
+        "m3": rng.uniform(0.05, 0.3),
+        "l1": l3 * rng.uniform(1.0, 1.5),
+        "l3": l3,
+        "k_lin": rng.uniform(0.5, 5.0),
+        "k_cub": 0.0,
+        "beta": beta,
+    }
     par["I2c"] = par["m2"] * (par["l1"] + par["l3"]) ** 2 / 12 * rng.uniform(0.8, 1.5)
-    total = pantograph.inertia_sum_eq20(par["m1"], par["m2"], par["m3"], par["l1"],
-                                        par["l3"], par["I2c"])
+    total = pantograph.inertia_sum_eq20(
+        par["m1"], par["m2"], par["m3"], par["l1"], par["l3"], par["I2c"]
+    )
     par["I3c"] = 0.3 * total  # the split is free ("I1c = I3c is chosen arbitrarily")
     return par, total
 
@@ -87,14 +103,19 @@ def test_pantograph_recovers_eq20_eq21(seed, beta):
     W = pantograph.modal_matrix_eq22(beta)
     for q in CONFIGS:
         m = linear_modes(system, q, params=matched)
-        worst = max(min(angle_between(m.eigenvectors[:, i], W[:, j]) for j in range(2))
-                    for i in range(2))
+        worst = max(
+            min(angle_between(m.eigenvectors[:, i], W[:, j]) for j in range(2)) for i in range(2)
+        )
         assert worst < 1e-12
     md = modal_dynamics(system, W)
     for z in rng.uniform(-1.0, 1.0, (5, 2)):
         ref = pantograph.modal_elastic_force_eq23(z, k_lin=par["k_lin"], beta=beta)
-        np.testing.assert_allclose(md.evaluate("elastic_force", z, params=matched,
-                                               inputs=REST), ref, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(
+            md.evaluate("elastic_force", z, params=matched, inputs=REST),
+            ref,
+            rtol=1e-12,
+            atol=1e-15,
+        )
 
 
 @pytest.mark.parametrize("seed", [4, 5])
@@ -108,13 +129,13 @@ def test_step3_recovers_eq24_gravity_invariance(seed):
     par, _ = _random_fixed(rng, 1.0)
     system = pantograph.build(case=1)
     m3 = pantograph.m3_eq24(par["m1"], par["m2"], par["l1"], par["l3"])
-    total = pantograph.inertia_sum_eq20(par["m1"], par["m2"], m3, par["l1"], par["l3"],
-                                        par["I2c"])
+    total = pantograph.inertia_sum_eq20(par["m1"], par["m2"], m3, par["l1"], par["l3"], par["I2c"])
     par.update(m3=3.0 * m3, I1c=total - par["I3c"], alpha=1.0)
     W = pantograph.modal_matrix_eq22(1.0)
     grid = dict(z=np.linspace(-0.6, 0.6, 7), zd=np.linspace(-3.0, 3.0, 5))
-    res = match_invariance(system, W[:, 1], np.zeros(2), ["m3", "I3c"], params=par,
-                           inputs=REST, **grid)
+    res = match_invariance(
+        system, W[:, 1], np.zeros(2), ["m3", "I3c"], params=par, inputs=REST, **grid
+    )
     assert res.parameters["m3"] == pytest.approx(m3, rel=1e-12)
     assert res.parameters["I3c"] + par["I1c"] == pytest.approx(total, rel=1e-10)
     assert res.max_error < 1e-12 and res.errors.shape == (35, 1)
@@ -125,11 +146,18 @@ def test_step3_section_va_m3():
     with I1c + I3c fixed at eq. 20."""
     par = dict(pantograph.section_va_parameters(1), k_cub=0.0)
     W = pantograph.modal_matrix_eq22(1.0)
-    res = match_invariance(pantograph.build(), W[:, 1], np.zeros(2), ["m3"], params=par,
-                           inputs=REST, z=np.linspace(-0.6, 0.6, 7), zd=[-3.0, 0.0, 3.0],
-                           start={"m3": 0.3})
-    assert res.parameters["m3"] == pytest.approx(pantograph.REFERENCE["m3"]["value"],
-                                                 abs=1e-12)
+    res = match_invariance(
+        pantograph.build(),
+        W[:, 1],
+        np.zeros(2),
+        ["m3"],
+        params=par,
+        inputs=REST,
+        z=np.linspace(-0.6, 0.6, 7),
+        zd=[-3.0, 0.0, 3.0],
+        start={"m3": 0.3},
+    )
+    assert res.parameters["m3"] == pytest.approx(pantograph.REFERENCE["m3"]["value"], abs=1e-12)
 
 
 def test_unmatchable_design_is_reported(tsl):
@@ -159,8 +187,9 @@ def test_design_bad_input(tsl):
 
 
 def test_design_result_plot_and_save(tsl, tmp_path):
-    res = match_design(tsl, ["m_l", "k2"], CONFIGS[:3], start={"m_l": 0.05, "k2": 2.5},
-                       bounds={"m_l": (0.0, None)})
+    res = match_design(
+        tsl, ["m_l", "k2"], CONFIGS[:3], start={"m_l": 0.05, "k2": 2.5}, bounds={"m_l": (0.0, None)}
+    )
     res.plot(tmp_path / "design.png")
     assert (tmp_path / "design.png").stat().st_size > 10_000
     assert '"free": [' in res.save(tmp_path / "design.json").read_text()

@@ -55,8 +55,9 @@ def test_stiffness_not_positive_definite():
         generalized_modes(-K, M, options=ModeOptions(stiffness="semidefinite"))
     lam, _ = generalized_modes(-K, M, options=ModeOptions(stiffness="any"))
     assert np.all(lam < 0)
-    m = linear_modes(two_seg.build(), (-0.5, 0.6), params={"k1": -1.0},
-                     options=ModeOptions(stiffness="any"))
+    m = linear_modes(
+        two_seg.build(), (-0.5, 0.6), params={"k1": -1.0}, options=ModeOptions(stiffness="any")
+    )
     assert np.isnan(m.frequency_hz[0]) and m.eigenvalues[0] < 0
 
 
@@ -124,8 +125,7 @@ def test_matching_errors_are_simulation_errors():
     command line) and carries the result."""
     system = two_seg.build(gravity=False)
     with pytest.raises(SimulationError) as info:
-        match_mode(system, (1.0, 1.0), {"q1": -0.6, "q2": 0.5}, task="polar",
-                   params={"m_l": 0.0})
+        match_mode(system, (1.0, 1.0), {"q1": -0.6, "q2": 0.5}, task="polar", params={"m_l": 0.0})
     assert isinstance(info.value, MatchingError)
     assert info.value.partial is info.value.result
     assert "q1=-0.6" in str(info.value)
@@ -138,8 +138,13 @@ def test_singular_stance_and_mode_crossing():
     repeated_eigenvalue instead of using a meaningless derivative."""
     with pytest.raises(ModelError, match=r"not finite at x_b1=0.*stretched knee"):
         linear_modes(robots.get("jumping_leg"), stance="foot")
-    res = match_mode(two_seg.build(gravity=False), (0.3, -1.0),
-                     {"q1": -np.pi / 4, "q2": np.pi / 4}, task="hip",
-                     params={"m_l": 0.0}, throw=False)
+    res = match_mode(
+        two_seg.build(gravity=False),
+        (0.3, -1.0),
+        {"q1": -np.pi / 4, "q2": np.pi / 4},
+        task="hip",
+        params={"m_l": 0.0},
+        throw=False,
+    )
     assert res.status == "repeated_eigenvalue" and "repeated" in res.message
     assert res.iterations == 0 and res.path.shape == (1, 2)

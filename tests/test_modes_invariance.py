@@ -28,8 +28,9 @@ def fig4():
     out = {}
     for case in (1, 2):
         system = pantograph.build(case=case)
-        out[case] = simulate_on_mode(system, W22[:, 1], Q0, math.radians(-15.0), t_final=3.3,
-                                     W=W22, label=f"case {case}")
+        out[case] = simulate_on_mode(
+            system, W22[:, 1], Q0, math.radians(-15.0), t_final=3.3, W=W22, label=f"case {case}"
+        )
     return out
 
 

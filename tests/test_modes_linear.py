@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from eigengait import robots
-from eigengait.model.hybrid import HybridSystemBuilder
+from eigengait.model.builder import HybridSystemBuilder
 from eigengait.model.mechanics import Mechanics
 from eigengait.model.multibody import PlanarMultibody
 from eigengait.modes import (
@@ -62,8 +62,16 @@ def two_leg_trunk():
     U_e = 0.5 * k * ca.sumsqr(q[2:] - ca.DM([-0.4, 0.5, -0.5, 0.4]))
     M = mb.mass_matrix()
     b.mode("flight", flow=[qd, ca.solve(M, -mb.bias(U_e))])
-    b.mechanics(Mechanics(q=q, qd=qd, mass_matrix=M, elastic_potential=U_e,
-                          gravity_potential=mb.gravity_potential(), points=dict(mb.points)))
+    b.mechanics(
+        Mechanics(
+            q=q,
+            qd=qd,
+            mass_matrix=M,
+            elastic_potential=U_e,
+            gravity_potential=mb.gravity_potential(),
+            points=dict(mb.points),
+        )
+    )
     return b.build()
 
 
@@ -101,8 +109,11 @@ def test_task_space_modes_are_mapped_joint_modes():
     system = two_seg.build()
     q = {"q1": -0.45, "q2": 0.7}
     joint = linear_modes(system, q)
-    f = ca.Function("f", [system.mechanics.q, system.p],
-                    [ca.jacobian(system.mechanics.task["polar"], system.mechanics.q)])
+    f = ca.Function(
+        "f",
+        [system.mechanics.q, system.p],
+        [ca.jacobian(system.mechanics.task["polar"], system.mechanics.q)],
+    )
     J = np.array(f([q["q1"], q["q2"]], system.parameter_vector()))
     for task in ("polar", "hip"):
         m = linear_modes(system, q, task=task)
@@ -178,13 +189,13 @@ def test_stance_transform_matches_numerical_inverse_kinematics():
     nb, nd = len(st.base), st.d.numel()
 
     def solve(x):
-        z = np.concatenate([x, z0[nb + nd:]])
+        z = np.concatenate([x, z0[nb + nd :]])
         for _ in range(30):
             phi, dphi = pen.constraint(z, anchor, rest, p)
-            z[nb + nd:] -= np.linalg.solve(dphi[:, nb + nd:], phi)
+            z[nb + nd :] -= np.linalg.solve(dphi[:, nb + nd :], phi)
         return pen.as_q(z)
 
-    x0, h = z0[:nb + nd], 1e-5
+    x0, h = z0[: nb + nd], 1e-5
     for i in range(nb + nd):
         e = np.zeros_like(x0)
         e[i] = h
@@ -224,8 +235,10 @@ def test_mode_field_grid_and_sign_continuity(tmp_path):
     field = mode_field(system, axes, task="polar")
     assert field.eigenvalues.shape == (5, 4, 2) and field.eigenvectors.shape == (5, 4, 2, 2)
     ref = linear_modes(system, {"q1": -0.6, "q2": 0.5}, task="polar")
-    np.testing.assert_allclose(field.eigenvalues[2, 1], linear_modes(
-        system, {"q1": axes["q1"][2], "q2": axes["q2"][1]}, task="polar").eigenvalues)
+    np.testing.assert_allclose(
+        field.eigenvalues[2, 1],
+        linear_modes(system, {"q1": axes["q1"][2], "q2": axes["q2"][1]}, task="polar").eigenvalues,
+    )
     W = field.eigenvectors
     assert np.all(np.sum(W[:, 1:] * W[:, :-1], axis=2) > 0)  # neighbours agree in sign
     fig = field.plot(tmp_path / "field.png")

@@ -71,8 +71,10 @@ def test_eq17_jumping_leg_stance_converges_and_keeps_the_foot(jleg):
     res = match_mode(jleg, turn(w0, -15.0), start, stance="foot")
     assert res.converged and res.form == "eq17" and res.residual < 1e-10
     best = res.best
-    foot = (best["x_b1"] + 0.08 * (-math.sin(best["q1"]) - math.sin(best["q2"])),
-            best["x_b2"] - 0.08 * (math.cos(best["q1"]) + math.cos(best["q2"])))
+    foot = (
+        best["x_b1"] + 0.08 * (-math.sin(best["q1"]) - math.sin(best["q2"])),
+        best["x_b2"] - 0.08 * (math.cos(best["q1"]) + math.cos(best["q2"])),
+    )
     np.testing.assert_allclose(foot, (0.0, 0.0), atol=1e-12)
     still = match_mode(jleg, w0, start, stance="foot")
     assert still.iterations == 0 and still.residual < 1e-12
@@ -95,12 +97,23 @@ def test_deflection_follows_the_matched_mode(tsl, jleg, tmp_path):
     res = match_mode(tsl, target, START, task="hip")
     half = math.pi / math.sqrt(res.eigenvalue)
     runs = {}
-    for name, cfg, speed in (("matched", res.best, 0.02), ("half", res.best, 0.01),
-                             ("start", START, 0.02), ("start_half", START, 0.01)):
+    for name, cfg, speed in (
+        ("matched", res.best, 0.02),
+        ("half", res.best, 0.01),
+        ("start", START, 0.02),
+        ("start_half", START, 0.01),
+    ):
         th = {"theta1": cfg["q1"], "theta2": cfg["q2"]}
-        runs[name] = simulate_deflection(tsl, cfg, target, speed=speed, t_final=half,
-                                         task="hip", inputs=th,
-                                         label=f"two-segment leg, {name}")[1]
+        runs[name] = simulate_deflection(
+            tsl,
+            cfg,
+            target,
+            speed=speed,
+            t_final=half,
+            task="hip",
+            inputs=th,
+            label=f"two-segment leg, {name}",
+        )[1]
     dev = {k: _deviation(d) for k, d in runs.items()}
     assert dev["matched"] < 0.01 and 0.4 < dev["half"] / dev["matched"] < 0.6, dev
     assert min(dev["start"], dev["start_half"]) > 0.4, dev
@@ -111,11 +124,20 @@ def test_deflection_follows_the_matched_mode(tsl, jleg, tmp_path):
     bj = match_mode(jleg, tj, start, stance="foot").best
     jruns = {}
     for name, cfg in (("matched", bj), ("start", start)):
-        traj, d = simulate_deflection(jleg, cfg, tj, speed=0.1, until="liftoff", t_max=1.0,
-                                      stance="foot", mode="stance",
-                                      params={"g": 0.0, "c": 0.0},
-                                      inputs={"theta1": cfg["q1"], "theta2": cfg["q2"]},
-                                      state={"x_foot": 0.0}, label=f"jumping leg, {name}")
+        traj, d = simulate_deflection(
+            jleg,
+            cfg,
+            tj,
+            speed=0.1,
+            until="liftoff",
+            t_max=1.0,
+            stance="foot",
+            mode="stance",
+            params={"g": 0.0, "c": 0.0},
+            inputs={"theta1": cfg["q1"], "theta2": cfg["q2"]},
+            state={"x_foot": 0.0},
+            label=f"jumping leg, {name}",
+        )
         assert [e.name for e in traj.events] == ["liftoff"]
         jruns[name] = d
     jdev = {k: _deviation(d) for k, d in jruns.items()}
@@ -142,11 +164,12 @@ def test_eq17_over_actuated_stance_with_artificial_coordinates():
     assert res.residual < 1e-10 and res.form == "eq17"
     assert res.variables[:4] == ("x", "z", "d1", "d2")
     mech = system.mechanics
-    feet = ca.Function("feet", [mech.q], [ca.vertcat(mech.points["foot_a"],
-                                                     mech.points["foot_b"])])
+    feet = ca.Function("feet", [mech.q], [ca.vertcat(mech.points["foot_a"], mech.points["foot_b"])])
     q_of = lambda v: [v[n] for n in ("x", "z", "a1", "a2", "b1", "b2")]  # noqa: E731
-    start = {n: system.default_state[system.state_names.index(n)]
-             for n in ("x", "z", "a1", "a2", "b1", "b2")}
+    start = {
+        n: system.default_state[system.state_names.index(n)]
+        for n in ("x", "z", "a1", "a2", "b1", "b2")
+    }
     f0, f1 = (np.array(feet(q_of(v))).ravel() for v in (start, res.best))
     np.testing.assert_allclose(f1[:2], f0[:2], atol=1e-12)
     shift = np.array([res.best["d1"], res.best["d2"]])
@@ -164,7 +187,8 @@ def test_unreachable_direction_is_reported_with_the_best_point(tsl):
     res = info.value.result
     assert info.value.status == res.status == "singular_jacobian"
     assert set(res.best) == {"q1", "q2"} and res.residual == pytest.approx(
-        np.linalg.norm(np.array([1.0, 0.0]) - np.array([1.0, 1.0]) / math.sqrt(2)), rel=1e-9)
+        np.linalg.norm(np.array([1.0, 0.0]) - np.array([1.0, 1.0]) / math.sqrt(2)), rel=1e-9
+    )
     again = match_mode(tsl, (1.0, 1.0), START, throw=False, **kw)
     assert not again.converged and again.residual == res.residual
 

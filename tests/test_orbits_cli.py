@@ -49,30 +49,66 @@ def test_orbit_slip_json(capsys):
 
 def test_orbit_compass_gait_with_fd_and_plot(capsys, tmp_path):
     png = tmp_path / "mu.png"
-    code, doc, _ = run_json(capsys, "orbit", "compass_gait", *CG, "--set", "phid=-0.1",
-                            "--fd", "--plot", str(png))
+    code, doc, _ = run_json(
+        capsys, "orbit", "compass_gait", *CG, "--set", "phid=-0.1", "--fd", "--plot", str(png)
+    )
     assert code == 0 and png.stat().st_size > 5000
     assert doc["jacobian_fd_max_deviation"] < 1e-6
     assert doc["period"] == pytest.approx(3.853, abs=1e-3)
-    assert [m[0] for m in doc["multipliers"]] == [pytest.approx(-0.52795, abs=1e-4),
-                                                 pytest.approx(0.42244, abs=1e-4)]
+    assert [m[0] for m in doc["multipliers"]] == [
+        pytest.approx(-0.52795, abs=1e-4),
+        pytest.approx(0.42244, abs=1e-4),
+    ]
 
 
 def test_orbit_two_step_deadbeat(capsys):
-    code, doc, _ = run_json(capsys, "orbit", "compass_gait", *CG, "--steps", "2",
-                            "--step-set", "phid=0", "--step-set", "phid=-0.1251704166")
+    code, doc, _ = run_json(
+        capsys,
+        "orbit",
+        "compass_gait",
+        *CG,
+        "--steps",
+        "2",
+        "--step-set",
+        "phid=0",
+        "--step-set",
+        "phid=-0.1251704166",
+    )
     assert code == 0 and doc["steps"] == 2
     assert doc["spectral_radius"] < 1e-6 and doc["stable"]
-    code, out, _ = run(capsys, "orbit", "compass_gait", *CG, "--steps", "2",
-                       "--step-set", "phid=0", "--step-set", "phid=-0.1251704166")
+    code, out, _ = run(
+        capsys,
+        "orbit",
+        "compass_gait",
+        *CG,
+        "--steps",
+        "2",
+        "--step-set",
+        "phid=0",
+        "--step-set",
+        "phid=-0.1251704166",
+    )
     assert code == 0 and "verdict: stable" in out
 
 
 def test_gait_family_command(capsys, tmp_path):
     out, png = tmp_path / "fam.json", tmp_path / "fam.png"
-    code, doc, _ = run_json(capsys, "gait-family", "slip", *SLIP, "--param", "alpha0",
-                            "--range", "1.15:1.25", "--n", "12", "--out", str(out),
-                            "--plot", str(png))
+    code, doc, _ = run_json(
+        capsys,
+        "gait-family",
+        "slip",
+        *SLIP,
+        "--param",
+        "alpha0",
+        "--range",
+        "1.15:1.25",
+        "--n",
+        "12",
+        "--out",
+        str(out),
+        "--plot",
+        str(png),
+    )
     assert code == 0 and len(doc["branches"]) == 2
     kinds = {b["kind"] for br in doc["branches"] for b in br["bifurcations"]}
     assert "flip" in kinds
@@ -83,9 +119,22 @@ def test_gait_family_command(capsys, tmp_path):
 
 def test_stability_map_command(capsys, tmp_path):
     out, png = tmp_path / "map.npz", tmp_path / "map.png"
-    code, doc, _ = run_json(capsys, "stability-map", "slip", *SLIP, "--x", "k=15000:25000:3",
-                            "--y", "alpha0=1.17:1.2:3", "--forward", "20", "--out", str(out),
-                            "--plot", str(png))
+    code, doc, _ = run_json(
+        capsys,
+        "stability-map",
+        "slip",
+        *SLIP,
+        "--x",
+        "k=15000:25000:3",
+        "--y",
+        "alpha0=1.17:1.2:3",
+        "--forward",
+        "20",
+        "--out",
+        str(out),
+        "--plot",
+        str(png),
+    )
     assert code == 0 and doc["shape"] == [3, 3]
     assert doc["found"] >= 4 and doc["agreement"] == 1.0
     assert np.load(out)["stable"].shape == (3, 3)
@@ -94,31 +143,61 @@ def test_stability_map_command(capsys, tmp_path):
 
 def test_basin_command(capsys, tmp_path):
     png = tmp_path / "basin.png"
-    code, doc, _ = run_json(capsys, "basin", "compass_gait", *CG, "--set", "phid=-0.1",
-                            "--x", "theta=0.12:0.18:4", "--y", "thetad=-0.2:-0.1:4",
-                            "--returns", "20", "--plot", str(png))
+    code, doc, _ = run_json(
+        capsys,
+        "basin",
+        "compass_gait",
+        *CG,
+        "--set",
+        "phid=-0.1",
+        "--x",
+        "theta=0.12:0.18:4",
+        "--y",
+        "thetad=-0.2:-0.1:4",
+        "--returns",
+        "20",
+        "--plot",
+        str(png),
+    )
     assert code == 0 and doc["samples"] == 16
     assert doc["converged_fraction"] > 0.3 and doc["target"] == "fixed_point"
     assert png.stat().st_size > 10_000
 
 
-@pytest.mark.parametrize(("argv", "code", "fragments"), [
-    (["orbit", "slip", "--section", "apx", "--guess", "y=1,vx=5"], 2, ["Did you mean 'apex'"]),
-    (["orbit", "slip", "--section", "apex", "--guess", "y=0.5,vx=5"], 3,
-     ["the guess falls", "terminal event 'fall'", "section 'apex'"]),
-    (["orbit", "slip", *SLIP, "--set", "alpha0=1.08"], 3, ["fixed point not found",
-                                                          "best iterate"]),
-    (["orbit", "slip", *SLIP, "--set", "kk=1"], 2, ["--set", "unknown parameter 'kk'"]),
-    (["orbit", "slip", *SLIP, "--steps", "2", "--step-set", "k=1e4"], 2,
-     ["one per step"]),
-    (["stability-map", "slip", *SLIP, "--x", "k=1:2", "--y", "alpha0=1:2:3"], 2,
-     ["NAME=A:B:N"]),
-    (["gait-family", "slip", *SLIP, "--param", "alpha0", "--range", "1.2:1.2"], 2,
-     ["finite and different"]),
-    (["basin", "compass_gait", *CG, "--x", "theta=0.1:0.2:3", "--y", "tau=0:1:3"], 2,
-     ["unknown reduced coordinate 'tau'"]),
-    (["orbit", "slip", *SLIP, "--plot", "mu.gif"], 2, [".png"]),
-])
+@pytest.mark.parametrize(
+    ("argv", "code", "fragments"),
+    [
+        (["orbit", "slip", "--section", "apx", "--guess", "y=1,vx=5"], 2, ["Did you mean 'apex'"]),
+        (
+            ["orbit", "slip", "--section", "apex", "--guess", "y=0.5,vx=5"],
+            3,
+            ["the guess falls", "terminal event 'fall'", "section 'apex'"],
+        ),
+        (
+            ["orbit", "slip", *SLIP, "--set", "alpha0=1.08"],
+            3,
+            ["fixed point not found", "best iterate"],
+        ),
+        (["orbit", "slip", *SLIP, "--set", "kk=1"], 2, ["--set", "unknown parameter 'kk'"]),
+        (["orbit", "slip", *SLIP, "--steps", "2", "--step-set", "k=1e4"], 2, ["one per step"]),
+        (
+            ["stability-map", "slip", *SLIP, "--x", "k=1:2", "--y", "alpha0=1:2:3"],
+            2,
+            ["NAME=A:B:N"],
+        ),
+        (
+            ["gait-family", "slip", *SLIP, "--param", "alpha0", "--range", "1.2:1.2"],
+            2,
+            ["finite and different"],
+        ),
+        (
+            ["basin", "compass_gait", *CG, "--x", "theta=0.1:0.2:3", "--y", "tau=0:1:3"],
+            2,
+            ["unknown reduced coordinate 'tau'"],
+        ),
+        (["orbit", "slip", *SLIP, "--plot", "mu.gif"], 2, [".png"]),
+    ],
+)
 def test_errors(capsys, argv, code, fragments):
     got, out, err = run(capsys, *argv)
     assert got == code

@@ -36,10 +36,9 @@ def test_slip_family_in_energy(slip_start):
     and the family folds back at low energy."""
     pm, fp = slip_start
     up = continue_gait_family(pm, fp, "energy", (1200, 3000), fix={"energy": E0})
-    down = continue_gait_family(pm, fp, "energy", (1200, 3000), fix={"energy": E0},
-                                direction=-1)
+    down = continue_gait_family(pm, fp, "energy", (1200, 3000), fix={"energy": E0}, direction=-1)
     assert up.status == down.status == "range_left"
-    (kind, where), = _kinds(up)
+    ((kind, where),) = _kinds(up)
     assert kind == "flip" and where == pytest.approx(1996.4, abs=2.0)
     assert up.stable[0] and not up.stable[-1]
     assert ("fold", pytest.approx(1587.5, abs=2.0)) in _kinds(down)
@@ -58,8 +57,7 @@ def test_slip_family_in_alpha0(slip_start):
     pm, fp = slip_start
     lo, hi = np.radians(60), np.radians(75)
     up = continue_gait_family(pm, fp, "alpha0", (lo, hi), fix={"energy": E0})
-    down = continue_gait_family(pm, fp, "alpha0", (lo, hi), fix={"energy": E0},
-                                direction=-1)
+    down = continue_gait_family(pm, fp, "alpha0", (lo, hi), fix={"energy": E0}, direction=-1)
     assert [k for k, _ in _kinds(up)] == ["flip"]
     assert np.degrees(up.bifurcations[0].parameter) == pytest.approx(68.82, abs=0.05)
     assert up.status == "step_too_small"  # grazing: apex height -> touchdown height
@@ -73,9 +71,13 @@ def test_slip_family_in_alpha0(slip_start):
 
 
 def test_compass_gait_family_in_retraction_speed():
-    pm = PoincareMap(compass_gait.build(), "heelstrike",
-                     guess={"theta": 0.1534, "thetad": -0.1561},
-                     coordinates=("theta", "thetad"), t_max=8.0)
+    pm = PoincareMap(
+        compass_gait.build(),
+        "heelstrike",
+        guess={"theta": 0.1534, "thetad": -0.1561},
+        coordinates=("theta", "thetad"),
+        t_max=8.0,
+    )
     fp = find_fixed_point(pm, params={"phid": -0.1})
     opts = ContinuationOptions(step=0.05, max_step=0.3)
     up = continue_gait_family(pm, fp, "phid", (-0.3, 0.1), options=opts)
@@ -87,20 +89,29 @@ def test_compass_gait_family_in_retraction_speed():
     assert up.stats["map_jacobians"] >= len(up.values)
 
 
-@pytest.mark.parametrize(("c", "expected"), [
-    (0.5, [("branch", 0.2752), ("branch", 0.4513)]),
-    (0.2, [("neimark_sacker", 0.4269)]),
-])
+@pytest.mark.parametrize(
+    ("c", "expected"),
+    [
+        (0.5, [("branch", 0.2752), ("branch", 0.4513)]),
+        (0.2, [("neimark_sacker", 0.4269)]),
+    ],
+)
 def test_rigid_slip_family_under_the_touchdown_angle_law(c, expected):
     """The same gait family (speed, beta = 1.2) for every gain; at c = 0.5 a multiplier
     crosses +1 twice (a stable window of the SLIP mode), at c = 0.2 with the pitch term
     the gaits are stable up to a Neimark-Sacker point."""
-    pm = PoincareMap(rigid_slip.build(), "touchdown", guess=rigid_slip.NOMINAL_TOUCHDOWN,
-                     t_max=1.0)
+    pm = PoincareMap(rigid_slip.build(), "touchdown", guess=rigid_slip.NOMINAL_TOUCHDOWN, t_max=1.0)
     fix = {"speed": 0.25, "beta": 1.2}
     fp = find_fixed_point(pm, params={"c": c, "c2": 0.2}, fix=fix)
-    fam = continue_gait_family(pm, fp, "speed", (0.2, 0.45), fix=fix, floquet={"families": 1},
-                               options=ContinuationOptions(step=0.05, max_step=0.5))
+    fam = continue_gait_family(
+        pm,
+        fp,
+        "speed",
+        (0.2, 0.45),
+        fix=fix,
+        floquet={"families": 1},
+        options=ContinuationOptions(step=0.05, max_step=0.5),
+    )
     assert fam.status == "range_left"
     got = _kinds(fam)
     assert [k for k, _ in got] == [k for k, _ in expected]
@@ -117,9 +128,15 @@ def test_lls_family_in_the_cop_position():
     pm = PoincareMap(lls.build(), "left_touchdown", guess=lls.NOMINAL_TOUCHDOWN, t_max=1.0)
     fix = {"speed": 0.225, "theta": 0.0}
     fp = find_fixed_point(pm, params={"b1": -0.002}, fix=fix)
-    fam = continue_gait_family(pm, fp, "b1", (-0.003, 0.003), fix=fix,
-                               floquet={"symmetries": [lls.rotation_generator]},
-                               options=ContinuationOptions(step=0.05, max_step=0.3))
+    fam = continue_gait_family(
+        pm,
+        fp,
+        "b1",
+        (-0.003, 0.003),
+        fix=fix,
+        floquet={"symmetries": [lls.rotation_generator]},
+        options=ContinuationOptions(step=0.05, max_step=0.3),
+    )
     ((kind, where),) = _kinds(fam)
     assert kind == "branch" and abs(where) < 2e-5
     assert fam.stable[fam.values < -1e-4].all() and not fam.stable[fam.values > 1e-4].any()

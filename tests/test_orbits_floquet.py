@@ -31,17 +31,22 @@ def slip_map():
 
 @pytest.fixture(scope="module")
 def cg_map():
-    return PoincareMap(compass_gait.build(), "heelstrike",
-                       guess={"theta": 0.1534, "thetad": -0.1561},
-                       coordinates=("theta", "thetad"), t_max=8.0)
+    return PoincareMap(
+        compass_gait.build(),
+        "heelstrike",
+        guess={"theta": 0.1534, "thetad": -0.1561},
+        coordinates=("theta", "thetad"),
+        t_max=8.0,
+    )
 
 
 def _slip_fixed_point(pm, deg, guess=None):
     return find_fixed_point(pm, guess, params={"alpha0": np.radians(deg)}, fix={"energy": E0})
 
 
-@pytest.mark.parametrize(("deg", "stable"), [(67.0, True), (68.0, True), (69.0, False),
-                                             (70.0, False)])
+@pytest.mark.parametrize(
+    ("deg", "stable"), [(67.0, True), (68.0, True), (69.0, False), (70.0, False)]
+)
 def test_slip_verdict_matches_long_simulation(slip_map, deg, stable):
     """A stable fixed point attracts a perturbed start over 40 strides, an unstable one
     does not (the perturbation keeps the energy: a different apex height)."""
@@ -71,10 +76,16 @@ def test_slip_verdict_matches_long_simulation(slip_map, deg, stable):
     else:
         assert max(dist) > 10 * d0, f"unstable point attracted: {max(dist):.3g}"
     # the same with the event-by-event simulator (independent of the return-map code)
-    traj = simulate(slip_map.system, {"y": y0, "vx": vx0, "vy": 0.0}, params=p,
-                    mode="flight", until="apex", t_max=2.0, dense=False)
-    assert traj.final_state[1] == pytest.approx(slip_map.evaluate([y0, vx0], p).z[0],
-                                                abs=1e-9)
+    traj = simulate(
+        slip_map.system,
+        {"y": y0, "vx": vx0, "vy": 0.0},
+        params=p,
+        mode="flight",
+        until="apex",
+        t_max=2.0,
+        dense=False,
+    )
+    assert traj.final_state[1] == pytest.approx(slip_map.evaluate([y0, vx0], p).z[0], abs=1e-9)
 
 
 def test_slip_no_fixed_point_at_flat_angles(slip_map):
@@ -86,8 +97,13 @@ def test_slip_no_fixed_point_at_flat_angles(slip_map):
     assert err.status == "not_converged" and "best iterate" in str(err)
     fp = err.partial
     assert not fp.converged and fp.residual > 1e-3 and fp.message
-    fp2 = find_fixed_point(slip_map, params={"alpha0": np.radians(62)}, fix={"energy": E0},
-                           options=NewtonOptions(max_iter=3), throw=False)
+    fp2 = find_fixed_point(
+        slip_map,
+        params={"alpha0": np.radians(62)},
+        fix={"energy": E0},
+        options=NewtonOptions(max_iter=3),
+        throw=False,
+    )
     assert fp2.status in ("max_iter", "line_search_failed") and fp2.iterations <= 3
 
 
@@ -122,8 +138,13 @@ def test_compass_gait_nominal_gait(cg_map):
 def test_compass_gait_stability_over_retraction(cg_map):
     """Moderate retraction is stable; fast retraction loses stability by a flip, forward
     swing by a multiplier through +1; phid = 0 has a structural zero multiplier."""
-    expect = {0.05: ("unstable", "fold"), 0.0: ("stable", None), -0.1: ("stable", None),
-              -0.15: ("stable", None), -0.25: ("unstable", "flip")}
+    expect = {
+        0.05: ("unstable", "fold"),
+        0.0: ("stable", None),
+        -0.1: ("stable", None),
+        -0.15: ("stable", None),
+        -0.25: ("unstable", "flip"),
+    }
     for phid, (cls, kind) in expect.items():
         fl = floquet_multipliers(cg_map, find_fixed_point(cg_map, params={"phid": phid}))
         assert (fl.classification, fl.instability) == (cls, kind), phid
@@ -135,9 +156,15 @@ def test_compass_gait_stability_over_retraction(cg_map):
 def test_compass_gait_two_step_deadbeat(cg_map):
     """Two different retraction speeds: phid = 0 then phid2 chosen so that the two-step
     map is nilpotent (both multipliers zero: a two-step deadbeat gait)."""
-    two = PoincareMap(cg_map.system, "heelstrike", guess={"theta": 0.1534, "thetad": -0.1561},
-                      coordinates=("theta", "thetad"), steps=2,
-                      step_params=[{"phid": 0.0}, {}], t_max=8.0)
+    two = PoincareMap(
+        cg_map.system,
+        "heelstrike",
+        guess={"theta": 0.1534, "thetad": -0.1561},
+        coordinates=("theta", "thetad"),
+        steps=2,
+        step_params=[{"phid": 0.0}, {}],
+        t_max=8.0,
+    )
 
     def trace(phid2):
         return np.trace(find_fixed_point(two, params={"phid": phid2}).jacobian)
@@ -161,9 +188,12 @@ def test_lls_trivial_multipliers_and_cop():
         fp = find_fixed_point(pm, params={"b1": b1}, fix={"speed": 0.225, "theta": 0.0})
         fl = floquet_multipliers(pm, fp, symmetries=[lls.rotation_generator(fp.state_dict())])
         reasons = sorted(t.reason for t in fl.trivial)
-        assert reasons == ["conserved energy", "dimension lost at the section or in contact",
-                           "dimension lost at the section or in contact",
-                           "symmetry of the model"]
+        assert reasons == [
+            "conserved energy",
+            "dimension lost at the section or in contact",
+            "dimension lost at the section or in contact",
+            "symmetry of the model",
+        ]
         assert fl.nontrivial.size == 2
         rho[b1] = fl.spectral_radius
     assert rho[-0.001] < 1 < rho[0.001]
@@ -173,11 +203,11 @@ def test_lls_trivial_multipliers_and_cop():
 def test_rigid_slip_gait_is_periodic_for_every_gain():
     """Spec M6: the nominal gait (symmetric stance) is a fixed point for every c; only its
     multipliers change. c = 1, c2 = 0 is unstable; c = 0.2 with the pitch term is stable."""
-    pm = PoincareMap(rigid_slip.build(), "touchdown", guess=rigid_slip.NOMINAL_TOUCHDOWN,
-                     t_max=1.0)
+    pm = PoincareMap(rigid_slip.build(), "touchdown", guess=rigid_slip.NOMINAL_TOUCHDOWN, t_max=1.0)
     fp = find_fixed_point(pm, fix={"speed": 0.25, "beta": 1.2})
-    assert_close_scaled(fp.z, pm.reduce(pm.embed(pm.reduce(pm.base))), 1e-8,
-                        "NOMINAL_TOUCHDOWN is the fixed point")
+    assert_close_scaled(
+        fp.z, pm.reduce(pm.embed(pm.reduce(pm.base))), 1e-8, "NOMINAL_TOUCHDOWN is the fixed point"
+    )
     radius = {}
     for c, c2 in ((1.0, 0.0), (0.5, 0.0), (0.2, 0.2), (0.1, 0.2)):
         p = pm.param_vector({"c": c, "c2": c2})
@@ -190,13 +220,16 @@ def test_rigid_slip_gait_is_periodic_for_every_gain():
     assert radius[(0.2, 0.2)] < 0.95 and radius[(0.1, 0.2)] < 0.95
 
 
-@pytest.mark.parametrize(("mu", "expected"), [
-    ([0.5, -0.3], (True, "stable", None)),
-    ([-1.2, 0.1], (False, "unstable", "flip")),
-    ([1.5], (False, "unstable", "fold")),
-    ([0.9 + 0.6j, 0.9 - 0.6j], (False, "unstable", "neimark_sacker")),
-    ([1.0 + 1e-9], (False, "marginal", None)),
-    ([], (True, "stable", None)),
-])
+@pytest.mark.parametrize(
+    ("mu", "expected"),
+    [
+        ([0.5, -0.3], (True, "stable", None)),
+        ([-1.2, 0.1], (False, "unstable", "flip")),
+        ([1.5], (False, "unstable", "fold")),
+        ([0.9 + 0.6j, 0.9 - 0.6j], (False, "unstable", "neimark_sacker")),
+        ([1.0 + 1e-9], (False, "marginal", None)),
+        ([], (True, "stable", None)),
+    ],
+)
 def test_classify(mu, expected):
     assert classify(np.array(mu, dtype=complex)) == expected

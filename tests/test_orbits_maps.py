@@ -35,9 +35,13 @@ def slip_map():
 
 @pytest.fixture(scope="module")
 def cg():
-    pm = PoincareMap(compass_gait.build(), "heelstrike",
-                     guess={"theta": 0.1534, "thetad": -0.1561},
-                     coordinates=("theta", "thetad"), t_max=8.0)
+    pm = PoincareMap(
+        compass_gait.build(),
+        "heelstrike",
+        guess={"theta": 0.1534, "thetad": -0.1561},
+        coordinates=("theta", "thetad"),
+        t_max=8.0,
+    )
     return pm, find_fixed_point(pm, params={"phid": -0.1})
 
 
@@ -45,8 +49,9 @@ def cg():
 def slip_grid(slip_map):
     ks = np.array([15e3, 20e3, 25e3, 35e3])
     alphas = np.radians([62.0, 66.0, 67.0, 68.0, 69.0, 72.0])
-    return stability_map(slip_map, ("k", ks), ("alpha0", alphas), fix={"energy": E0},
-                         forward_steps=40)
+    return stability_map(
+        slip_map, ("k", ks), ("alpha0", alphas), fix={"energy": E0}, forward_steps=40
+    )
 
 
 def test_stability_map_equals_single_searches(slip_map, slip_grid):
@@ -57,8 +62,9 @@ def test_stability_map_equals_single_searches(slip_map, slip_grid):
         for i, k in enumerate(sm.x_values):
             if not sm.found[j, i]:
                 continue
-            fp = find_fixed_point(slip_map, sm.Z[j, i], params={"k": k, "alpha0": a},
-                                  fix={"energy": E0})
+            fp = find_fixed_point(
+                slip_map, sm.Z[j, i], params={"k": k, "alpha0": a}, fix={"energy": E0}
+            )
             assert np.abs(fp.z - sm.Z[j, i]).max() < 1e-8
             fl = floquet_multipliers(slip_map, fp)
             assert fl.stable == sm.stable[j, i]
@@ -78,12 +84,18 @@ def test_stability_map_agrees_with_forward_simulation(slip_grid):
 def test_stability_map_marks_failures(slip_map):
     # 62 deg with a soft leg has no fixed point; an apex below the touchdown height
     # (start at 0.5 m) never reaches the section
-    sm = stability_map(slip_map, ("k", [10e3]), ("alpha0", np.radians([62.0, 67.0])),
-                       guess=[0.5, 5.0], fix={"energy": E0})
+    sm = stability_map(
+        slip_map,
+        ("k", [10e3]),
+        ("alpha0", np.radians([62.0, 67.0])),
+        guess=[0.5, 5.0],
+        fix={"energy": E0},
+    )
     assert sm.status[0, 0] == FAILED and sm.status[1, 0] == FAILED
     assert np.isnan(sm.spectral_radius).all()
-    sm2 = stability_map(slip_map, ("k", [10e3, 20e3]), ("alpha0", np.radians([67.0])),
-                        fix={"energy": E0})
+    sm2 = stability_map(
+        slip_map, ("k", [10e3, 20e3]), ("alpha0", np.radians([67.0])), fix={"energy": E0}
+    )
     assert sm2.status[0, 1] == CONVERGED
 
 
@@ -99,8 +111,12 @@ def test_stability_map_datasets(slip_grid, tmp_path):
 
 def test_compass_gait_basin(cg):
     pm, fp = cg
-    basin = basin_of_attraction(pm, fp, {"theta": np.linspace(0.10, 0.20, 11),
-                                         "thetad": np.linspace(-0.25, -0.05, 11)}, n_steps=30)
+    basin = basin_of_attraction(
+        pm,
+        fp,
+        {"theta": np.linspace(0.10, 0.20, 11), "thetad": np.linspace(-0.25, -0.05, 11)},
+        n_steps=30,
+    )
     grid = basin.grid(basin.converged)
     assert basin.target == "fixed_point"
     assert 0.3 < basin.fraction() < 0.8 and basin.fell.any()
@@ -120,13 +136,15 @@ def test_compass_gait_basin(cg):
 
 def test_slip_basin_converges_to_the_periodic_gaits(slip_map):
     fp = find_fixed_point(slip_map, fix={"energy": E0})
-    basin = basin_of_attraction(slip_map, fp, {"y": np.linspace(0.93, 1.2, 8),
-                                               "vx": np.linspace(4.6, 5.4, 8)}, n_steps=40)
+    basin = basin_of_attraction(
+        slip_map, fp, {"y": np.linspace(0.93, 1.2, 8), "vx": np.linspace(4.6, 5.4, 8)}, n_steps=40
+    )
     assert basin.target == "periodic"  # energy picks the gait
     assert basin.converged.any() and basin.fell.any()
     assert basin.lyapunov is not None and basin.lyapunov.basis.shape == (2, 1)
-    rnd = basin_of_attraction(slip_map, fp, {"y": [0.93, 1.2], "vx": [4.6, 5.4]},
-                              samples=30, n_steps=40, lyapunov=False)
+    rnd = basin_of_attraction(
+        slip_map, fp, {"y": [0.93, 1.2], "vx": [4.6, 5.4]}, samples=30, n_steps=40, lyapunov=False
+    )
     assert rnd.shape is None and rnd.Z0.shape == (30, 2) and rnd.lyapunov is None
 
 
@@ -135,8 +153,12 @@ def test_figures(slip_grid, cg, tmp_path):
     fig = plot_stability_map(slip_grid, tmp_path / "map.png", y_scale=180 / np.pi)
     assert (tmp_path / "map.png").stat().st_size > 10_000
     assert len(fig.axes) == 2  # map and colour bar
-    basin = basin_of_attraction(pm, fp, {"theta": np.linspace(0.12, 0.18, 5),
-                                         "thetad": np.linspace(-0.2, -0.1, 5)}, n_steps=10)
+    basin = basin_of_attraction(
+        pm,
+        fp,
+        {"theta": np.linspace(0.12, 0.18, 5), "thetad": np.linspace(-0.2, -0.1, 5)},
+        n_steps=10,
+    )
     fig = plot_basin(basin, tmp_path / "basin.png")
     assert any(line.get_label().startswith("Lyapunov") for line in fig.axes[0].lines)
     fig = plot_multipliers(floquet_multipliers(pm, fp), tmp_path / "mu.svg")

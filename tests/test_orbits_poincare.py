@@ -49,8 +49,7 @@ def _check_exact_vs_fd(pmap, z, params=None, wrt=(), h=1e-4):
     if wrt:
         # parameter columns scaled by the parameter size (dz+/d(log p))
         p = pmap.param_vector(params)
-        scale = np.array([max(1.0, abs(p[pmap.system.parameter_names.index(w)]))
-                          for w in wrt])
+        scale = np.array([max(1.0, abs(p[pmap.system.parameter_names.index(w)])) for w in wrt])
         assert_close_scaled(ex.B * scale, fd.B * scale, 1e-6, "dz+/dp")
     return ex
 
@@ -69,10 +68,8 @@ def test_compass_gait_coordinates_and_jacobian():
 
 
 def test_rigid_slip_jacobian_exact_vs_fd():
-    pm = PoincareMap(rigid_slip.build(), "touchdown", guess=rigid_slip.NOMINAL_TOUCHDOWN,
-                     t_max=1.0)
-    assert pm.coordinates == ("y", "theta", "vx", "vy", "thetad", "x_foot", "beta",
-                              "theta_lo")
+    pm = PoincareMap(rigid_slip.build(), "touchdown", guess=rigid_slip.NOMINAL_TOUCHDOWN, t_max=1.0)
+    assert pm.coordinates == ("y", "theta", "vx", "vy", "thetad", "x_foot", "beta", "theta_lo")
     z = pm.reduce(pm.base)
     z[1] += 0.002  # pitch off the nominal gait
     # millimetre-scale states and a nearly grazing flight: small steps
@@ -108,10 +105,18 @@ def test_hyperplane_section():
 
 def test_two_step_map_is_the_composition():
     system = compass_gait.build()
-    one = PoincareMap(system, "heelstrike", guess=CG_START, coordinates=("theta", "thetad"),
-                      t_max=8.0)
-    two = PoincareMap(system, "heelstrike", guess=CG_START, coordinates=("theta", "thetad"),
-                      steps=2, step_params=[{"phid": -0.05}, {"phid": -0.15}], t_max=8.0)
+    one = PoincareMap(
+        system, "heelstrike", guess=CG_START, coordinates=("theta", "thetad"), t_max=8.0
+    )
+    two = PoincareMap(
+        system,
+        "heelstrike",
+        guess=CG_START,
+        coordinates=("theta", "thetad"),
+        steps=2,
+        step_params=[{"phid": -0.05}, {"phid": -0.15}],
+        t_max=8.0,
+    )
     z = np.array([0.1534, -0.1561])
     z1 = one.evaluate(z, {"phid": -0.05})
     z2 = one.evaluate(z1.z, {"phid": -0.15})
@@ -157,8 +162,7 @@ def test_guess_that_falls_names_the_fall_event():
 
 
 def test_map_evaluation_that_falls_reports_it():
-    pm = PoincareMap(rigid_slip.build(), "touchdown", guess=rigid_slip.NOMINAL_TOUCHDOWN,
-                     t_max=1.0)
+    pm = PoincareMap(rigid_slip.build(), "touchdown", guess=rigid_slip.NOMINAL_TOUCHDOWN, t_max=1.0)
     z = pm.reduce(pm.base)
     z[pm.coordinates.index("vy")] = -0.001
     ret = pm.evaluate(z, throw=False)

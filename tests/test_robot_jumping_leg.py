@@ -72,8 +72,11 @@ def test_defaults_are_the_published_values(rigid, compliant):
         spec = jl.SCENARIOS[name]
         system = jl.build(**spec["options"])
         x0 = system.state_vector(spec["init"])
-        foot_z = float(system.output_function("foot_z")(0, x0, system.parameter_vector(),
-                                                        system.input_vector(spec["inputs"])))
+        foot_z = float(
+            system.output_function("foot_z")(
+                0, x0, system.parameter_vector(), system.input_vector(spec["inputs"])
+            )
+        )
         assert foot_z == pytest.approx(jl.REFERENCE["drop_height"]["value"], abs=1e-15)
 
 
@@ -106,14 +109,20 @@ def test_mass_matrix_spd_and_equal_to_closed_form(rigid):
         for key in ("m_t", "m_1", "m_2", "l_1", "l_2", "I_1", "I_2"):
             pars[key] *= rng.uniform(0.5, 2.0)
         p = np.array([pars[n] for n in names])
-        x = rigid.state_vector({"x_b1": rng.uniform(-1, 1), "x_b2": rng.uniform(0, 1),
-                                "q1": rng.uniform(-np.pi, np.pi),
-                                "q2": rng.uniform(-np.pi, np.pi)})
+        x = rigid.state_vector(
+            {
+                "x_b1": rng.uniform(-1, 1),
+                "x_b2": rng.uniform(0, 1),
+                "q1": rng.uniform(-np.pi, np.pi),
+                "q2": rng.uniform(-np.pi, np.pi),
+            }
+        )
         M = np.array(Mf(x, p, rigid.input_vector()))
         assert np.array_equal(M, M.T)
         assert np.linalg.eigvalsh(M).min() > 0
-        ref = _mass_matrix_closed_form(x[2], x[3], *(pars[k] for k in
-                                       ("m_t", "m_1", "m_2", "l_1", "l_2", "I_1", "I_2")))
+        ref = _mass_matrix_closed_form(
+            x[2], x[3], *(pars[k] for k in ("m_t", "m_1", "m_2", "l_1", "l_2", "I_1", "I_2"))
+        )
         np.testing.assert_allclose(M, ref, rtol=0, atol=1e-14)
         rigid.validate_point(x, p, rigid.input_vector())  # the registered PD check passes
 
@@ -125,8 +134,7 @@ def _stance_inertia(system, q1, q2, params):
     p = system.parameter_vector(params)
     x = system.state_vector({"q1": q1, "q2": q2})
     M = np.array(_mech_fn(system, "M", mech.mass_matrix)(x, p, system.input_vector()))
-    J = np.array(_mech_fn(system, "J", mech.point_jacobian("foot"))(x, p,
-                                                                      system.input_vector()))
+    J = np.array(_mech_fn(system, "J", mech.point_jacobian("foot"))(x, p, system.input_vector()))
     T = np.vstack([-J[:, 2:], np.eye(2)])
     return T.T @ M @ T
 
@@ -135,11 +143,16 @@ def _stance_inertia(system, q1, q2, params):
 def test_stance_inertia_is_eq9_of_the_eigenmodes_paper(rigid, q1, q2):
     """Lakatos et al. 2017 eq. (9): point masses m_l at the segment centres (I = 0)."""
     m_t, m_l, l = 0.49, 0.05, 0.08
-    Mr = _stance_inertia(rigid, q1, q2, {"m_t": m_t, "m_1": m_l, "m_2": m_l, "l_1": l,
-                                         "l_2": l, "I_1": 0.0, "I_2": 0.0})
+    Mr = _stance_inertia(
+        rigid,
+        q1,
+        q2,
+        {"m_t": m_t, "m_1": m_l, "m_2": m_l, "l_1": l, "l_2": l, "I_1": 0.0, "I_2": 0.0},
+    )
     c = math.cos(q2 - q1)
-    ref = l**2 * np.array([[m_t + m_l / 4, (m_t + m_l / 2) * c],
-                           [(m_t + m_l / 2) * c, m_t + 5 * m_l / 4]])
+    ref = l**2 * np.array(
+        [[m_t + m_l / 4, (m_t + m_l / 2) * c], [(m_t + m_l / 2) * c, m_t + 5 * m_l / 4]]
+    )
     np.testing.assert_allclose(Mr, ref, rtol=1e-13, atol=1e-17)
 
 
@@ -152,9 +165,13 @@ def test_massless_links_give_eigenvectors_eq12_and_eigenvalues_eq13(rigid, knee)
     q1, q2 = 0.2 - knee / 2, 0.2 + knee / 2
     Mr = _stance_inertia(rigid, q1, q2, params)
     p = rigid.as_dict("parameter", rigid.parameter_vector(params))
-    K = np.array(_mech_fn(rigid, "K", rigid.mechanics.stiffness_matrix())(
-        rigid.state_vector({"q1": q1, "q2": q2}), rigid.parameter_vector(params),
-        rigid.input_vector()))
+    K = np.array(
+        _mech_fn(rigid, "K", rigid.mechanics.stiffness_matrix())(
+            rigid.state_vector({"q1": q1, "q2": q2}),
+            rigid.parameter_vector(params),
+            rigid.input_vector(),
+        )
+    )
     np.testing.assert_allclose(K[2:, 2:], p["k"] * np.eye(2), rtol=1e-15)
     for w, sign in (((1.0, -1.0), -1), ((1.0, 1.0), +1)):
         w = np.array(w)
@@ -168,11 +185,16 @@ def test_polar_task_map_is_eq11_of_the_eigenmodes_paper(rigid):
     """Leg angle (q1 + q2) / 2 and length l sqrt(2 (1 + cos(q2 - q1))) for equal links."""
     f = _mech_fn(rigid, "polar", rigid.mechanics.task["polar"])
     for q1, q2 in [(-0.5, 0.5), (0.1, 0.7), (-0.9, -0.2)]:
-        val = np.array(f(rigid.state_vector({"q1": q1, "q2": q2}), rigid.parameter_vector(),
-                         rigid.input_vector())).ravel()
-        np.testing.assert_allclose(val, [(q1 + q2) / 2,
-                                         0.08 * math.sqrt(2 * (1 + math.cos(q2 - q1)))],
-                                   rtol=1e-14)
+        val = np.array(
+            f(
+                rigid.state_vector({"q1": q1, "q2": q2}),
+                rigid.parameter_vector(),
+                rigid.input_vector(),
+            )
+        ).ravel()
+        np.testing.assert_allclose(
+            val, [(q1 + q2) / 2, 0.08 * math.sqrt(2 * (1 + math.cos(q2 - q1)))], rtol=1e-14
+        )
 
 
 # -- equilibria ------------------------------------------------------------------------
@@ -182,9 +204,14 @@ def _rigid_equilibrium(system, theta):
     flow = system.flow_function("stance")
 
     def state(q):
-        return system.state_vector({"x_b1": 0.08 * (math.sin(q[0]) + math.sin(q[1])),
-                                    "x_b2": 0.08 * (math.cos(q[0]) + math.cos(q[1])),
-                                    "q1": q[0], "q2": q[1]})
+        return system.state_vector(
+            {
+                "x_b1": 0.08 * (math.sin(q[0]) + math.sin(q[1])),
+                "x_b2": 0.08 * (math.cos(q[0]) + math.cos(q[1])),
+                "q1": q[0],
+                "q2": q[1],
+            }
+        )
 
     def res(q):
         return np.array(flow(0, state(q), p, u)).ravel()[6:8]
@@ -217,7 +244,8 @@ def test_standing_height_rigid_and_compliant(rigid, compliant, bend):
     m = 0.49 + 0.059 + 0.038
     assert np.abs(np.array(rigid.flow_function("stance")(0, xr, p, u))).max() < 1e-12
     assert float(rigid.output_function("F_n", "stance")(0, xr, p, u)) == pytest.approx(
-        m * G, rel=1e-12)
+        m * G, rel=1e-12
+    )
     assert abs(float(rigid.output_function("F_t", "stance")(0, xr, p, u))) < 1e-12
     if bend == 0.0:
         assert xr[1] == pytest.approx(0.16, abs=1e-15) and np.abs(xr[2:4]).max() < 1e-15
@@ -229,8 +257,7 @@ def test_standing_height_rigid_and_compliant(rigid, compliant, bend):
     sink = m * G / 1e6
     assert xr[1] - xc[1] == pytest.approx(sink, rel=1e-6)
     np.testing.assert_allclose(xc[2:4], xr[2:4], rtol=0, atol=1e-9)
-    assert float(compliant.output_function("F_n")(0, xc, pc, uc)) == pytest.approx(m * G,
-                                                                                   rel=1e-9)
+    assert float(compliant.output_function("F_n")(0, xc, pc, uc)) == pytest.approx(m * G, rel=1e-9)
 
 
 # -- energy ----------------------------------------------------------------------------
@@ -238,15 +265,20 @@ def test_energy_conserved_in_flight_without_damping(rigid):
     """c = 0, gravity on, the leg swinging while the robot falls: |E - E0| < 1e-10 J
     (leg oscillation energy about 0.1 J, total about 20 J)."""
     init = {"x_b2": 3.0, "q1": 0.4, "q2": -0.3, "q1d": -3.0, "q2d": 5.0, "x_b1d": 0.2}
-    traj = simulate(rigid, init, params={"c": 0.0}, inputs={"theta1": 0.1, "theta2": 0.2},
-                    mode="flight", t_final=0.6,
-                    options=SimOptions(rtol=1e-12, atol=1e-12))
+    traj = simulate(
+        rigid,
+        init,
+        params={"c": 0.0},
+        inputs={"theta1": 0.1, "theta2": 0.2},
+        mode="flight",
+        t_final=0.6,
+        options=SimOptions(rtol=1e-12, atol=1e-12),
+    )
     assert not traj.events
     energy = traj.output("energy")
     assert np.abs(energy - energy[0]).max() < 1e-10
     # with the paper's damping the energy decreases monotonically
-    traj = simulate(rigid, init, inputs={"theta1": 0.1, "theta2": 0.2}, mode="flight",
-                    t_final=0.6)
+    traj = simulate(rigid, init, inputs={"theta1": 0.1, "theta2": 0.2}, mode="flight", t_final=0.6)
     assert np.all(np.diff(traj.output("energy")) < 1e-12)
 
 
@@ -254,9 +286,14 @@ def test_energy_conserved_on_lossless_compliant_ground(compliant):
     """c = d_g = mu = 0: a bounce on the compliant ground conserves kinetic + gravity +
     SEA + ground spring energy (rosenbrock, rtol 1e-10: |dE| < 1e-7 J of 0.86 J)."""
     spec = jl.SCENARIOS["compliant_drop"]
-    traj = simulate(compliant, spec["init"], params={"c": 0.0, "d_g": 0.0, "mu": 0.0},
-                    inputs=spec["inputs"], t_final=0.09,
-                    options=SimOptions(method="rosenbrock", rtol=1e-10, atol=1e-12))
+    traj = simulate(
+        compliant,
+        spec["init"],
+        params={"c": 0.0, "d_g": 0.0, "mu": 0.0},
+        inputs=spec["inputs"],
+        t_final=0.09,
+        options=SimOptions(method="rosenbrock", rtol=1e-10, atol=1e-12),
+    )
     # the foot bounces off the lossless ground many times (it is light); the contacts
     # have slowed the fall of the trunk: free fall would give x_b2d = -g t
     assert traj.final_state[5] > -G * 0.09 + 0.1
@@ -271,9 +308,15 @@ def test_rigid_drop_event_structure(rigid):
     constant within every phase; the foot is at rest at x_foot during stance and F_n
     reaches zero at liftoff."""
     spec = jl.SCENARIOS["rigid_drop"]
-    traj = simulate(rigid, spec["init"], params=spec["params"], inputs=spec["inputs"],
-                    mode="flight", t_final=spec["t_final"],
-                    options=SimOptions(rtol=1e-11, atol=1e-11, dense_dt=2e-3))
+    traj = simulate(
+        rigid,
+        spec["init"],
+        params=spec["params"],
+        inputs=spec["inputs"],
+        mode="flight",
+        t_final=spec["t_final"],
+        options=SimOptions(rtol=1e-11, atol=1e-11, dense_dt=2e-3),
+    )
     names = [e.name for e in traj.events]
     assert names == ["touchdown", "liftoff", "touchdown", "liftoff"]
     # the swinging leg shifts the touchdown slightly from the free fall time
@@ -312,8 +355,7 @@ def test_rigid_drop_event_structure(rigid):
 
 def _foot_velocity(system, x, p):
     mech = system.mechanics
-    J = np.array(_mech_fn(system, "J", mech.point_jacobian("foot"))(x, p,
-                                                                      system.input_vector()))
+    J = np.array(_mech_fn(system, "J", mech.point_jacobian("foot"))(x, p, system.input_vector()))
     return J @ x[4:8]
 
 
@@ -329,8 +371,9 @@ def test_drop_with_damping_settles_and_a_motor_push_lifts_off(rigid):
     xr = _rigid_equilibrium(rigid, theta_a)
     np.testing.assert_allclose(settle.final_state[1:4], xr[1:4], atol=1e-6)
     assert np.abs(settle.final_state[4:8]).max() < 1e-6
-    fn = float(rigid.output_function("F_n", "stance")(0, settle.final_state, settle.params,
-                                                         settle.inputs))
+    fn = float(
+        rigid.output_function("F_n", "stance")(0, settle.final_state, settle.params, settle.inputs)
+    )
     assert fn == pytest.approx((0.49 + 0.059 + 0.038) * G, rel=1e-6)
 
     td = simulate(rigid, drop, inputs=theta_a, until="touchdown")
@@ -339,8 +382,9 @@ def test_drop_with_damping_settles_and_a_motor_push_lifts_off(rigid):
     assert td.t_final == pytest.approx(math.sqrt(2 * 0.02 / G), rel=1e-10)
 
     def trunk_velocity(T):
-        return simulate(rigid, x_td, inputs=theta_a, mode="stance", t_final=T,
-                        dense=False).final_state[5]
+        return simulate(
+            rigid, x_td, inputs=theta_a, mode="stance", t_final=T, dense=False
+        ).final_state[5]
 
     T = brentq(trunk_velocity, 0.02, 0.2, xtol=1e-12)
     low = simulate(rigid, x_td, inputs=theta_a, mode="stance", t_final=T, dense=False)
@@ -350,10 +394,14 @@ def test_drop_with_damping_settles_and_a_motor_push_lifts_off(rigid):
     energy = rigid.output_function("energy", "stance")
     e_before = float(energy(0, x_low, p, rigid.input_vector(theta_a)))
     e_after = float(energy(0, x_low, p, rigid.input_vector(theta_b)))
-    tau0 = [float(rigid.output_function(n)(0, x_low, p, rigid.input_vector(theta_a)))
-            for n in ("tau1", "tau2")]
-    tau1 = [float(rigid.output_function(n)(0, x_low, p, rigid.input_vector(theta_b)))
-            for n in ("tau1", "tau2")]
+    tau0 = [
+        float(rigid.output_function(n)(0, x_low, p, rigid.input_vector(theta_a)))
+        for n in ("tau1", "tau2")
+    ]
+    tau1 = [
+        float(rigid.output_function(n)(0, x_low, p, rigid.input_vector(theta_b)))
+        for n in ("tau1", "tau2")
+    ]
     work = sum(b**2 - a**2 for a, b in zip(tau0, tau1, strict=True)) / (2 * 1.46)
     assert e_after - e_before == pytest.approx(work, rel=1e-12)
     assert work > 0.05
@@ -372,10 +420,17 @@ def test_compliant_drop_follows_the_rigid_drop(rigid, compliant):
     sinking by micrometres and hardly sliding."""
     spec = jl.SCENARIOS["compliant_drop"]
     opts = SimOptions(method="rosenbrock", rtol=1e-9, atol=1e-11, dense_dt=1e-4)
-    tc = simulate(compliant, spec["init"], params=spec["params"], inputs=spec["inputs"],
-                  t_final=0.105, options=opts)
-    tr = simulate(rigid, spec["init"], inputs=spec["inputs"], t_final=0.105,
-                  options=SimOptions(dense_dt=1e-4))
+    tc = simulate(
+        compliant,
+        spec["init"],
+        params=spec["params"],
+        inputs=spec["inputs"],
+        t_final=0.105,
+        options=opts,
+    )
+    tr = simulate(
+        rigid, spec["init"], inputs=spec["inputs"], t_final=0.105, options=SimOptions(dense_dt=1e-4)
+    )
     t_td = tr.events[0].time
     fn = tc.output("F_n")
     first = tc.t[np.flatnonzero(fn > 0)[0]]

@@ -70,6 +70,7 @@ def _assert_eigvecs_are_columns(K, M, W, tol=1e-9, what=""):
 
 # -- two-segment leg (section IV-A) ----------------------------------------------------
 
+
 @pytest.fixture(scope="module")
 def tsl():
     return Evaluator(two_seg.build())
@@ -77,8 +78,13 @@ def tsl():
 
 def _random_two_segment(rng, *, matched=False):
     k1 = rng.uniform(0.5, 5.0)
-    return {"m_t": rng.uniform(0.1, 3.0), "m_l": 0.0 if matched else rng.uniform(0.0, 0.5),
-            "l": rng.uniform(0.02, 0.5), "k1": k1, "k2": k1 if matched else rng.uniform(0.5, 5)}
+    return {
+        "m_t": rng.uniform(0.1, 3.0),
+        "m_l": 0.0 if matched else rng.uniform(0.0, 0.5),
+        "l": rng.uniform(0.02, 0.5),
+        "k1": k1,
+        "k2": k1 if matched else rng.uniform(0.5, 5),
+    }
 
 
 def test_two_segment_mass_matrix_is_eq9(tsl):
@@ -170,14 +176,19 @@ def test_two_segment_ground_force_is_the_weight_at_an_equilibrium(tsl):
     inputs = {"theta1": q[0] + G[0] / 2.0, "theta2": q[1] + G[1] / 3.0}
     np.testing.assert_allclose(tsl.dUe(q, par, inputs) + G, 0.0, atol=1e-14)
     assert tsl.output("F_n", q, params=par, inputs=inputs) == pytest.approx(
-        (0.7 + 2 * 0.08) * 9.81, rel=1e-12)
+        (0.7 + 2 * 0.08) * 9.81, rel=1e-12
+    )
     assert tsl.output("F_t", q, params=par, inputs=inputs) == pytest.approx(0.0, abs=1e-12)
 
 
 def _run(system, spec, t_final=None):
-    return simulate(system, spec["init"], params=spec.get("params"),
-                    t_final=t_final or spec["t_final"],
-                    options=SimOptions(rtol=1e-11, atol=1e-11))
+    return simulate(
+        system,
+        spec["init"],
+        params=spec.get("params"),
+        t_final=t_final or spec["t_final"],
+        options=SimOptions(rtol=1e-11, atol=1e-11),
+    )
 
 
 def test_two_segment_radial_mode_invariant_only_when_matched():
@@ -194,6 +205,7 @@ def test_two_segment_radial_mode_invariant_only_when_matched():
 
 # -- pantograph leg (sections IV-B and V-A) --------------------------------------------
 
+
 @pytest.fixture(scope="module")
 def pl():
     return Evaluator(pantograph.build(case=1))
@@ -202,17 +214,26 @@ def pl():
 def _random_pantograph(rng):
     """Random fixed parameters and the matched family eqs. 20 (random split) and 21."""
     while True:
-        par = {"m_t": rng.uniform(0.2, 2.0), "m1": rng.uniform(0.05, 0.5),
-               "m2": rng.uniform(0.05, 0.5), "m3": rng.uniform(0.05, 0.5),
-               "l1": rng.uniform(0.03, 0.15), "l3": rng.uniform(0.03, 0.15),
-               "k_lin": rng.uniform(0.5, 5.0), "k_cub": 0.0, "beta": rng.uniform(0.4, 1.6)}
+        par = {
+            "m_t": rng.uniform(0.2, 2.0),
+            "m1": rng.uniform(0.05, 0.5),
+            "m2": rng.uniform(0.05, 0.5),
+            "m3": rng.uniform(0.05, 0.5),
+            "l1": rng.uniform(0.03, 0.15),
+            "l3": rng.uniform(0.03, 0.15),
+            "k_lin": rng.uniform(0.5, 5.0),
+            "k_cub": 0.0,
+            "beta": rng.uniform(0.4, 1.6),
+        }
         par["I2c"] = par["m2"] * (par["l1"] + par["l3"]) ** 2 / 12 * rng.uniform(0.5, 2.0)
-        total = pantograph.inertia_sum_eq20(par["m1"], par["m2"], par["m3"], par["l1"], par["l3"],
-                                    par["I2c"])
+        total = pantograph.inertia_sum_eq20(
+            par["m1"], par["m2"], par["m3"], par["l1"], par["l3"], par["I2c"]
+        )
         if total > 1e-6:
             split = rng.uniform(0.2, 0.8)
-            par.update(I1c=split * total, I3c=(1 - split) * total,
-                       alpha=pantograph.alpha_eq21(par["beta"]))
+            par.update(
+                I1c=split * total, I3c=(1 - split) * total, alpha=pantograph.alpha_eq21(par["beta"])
+            )
             return par
 
 
@@ -228,8 +249,9 @@ def test_pantograph_reference_values_section_va():
         assert defaults == pytest.approx({**par, "g": 9.81}, rel=1e-15)
     par = pantograph.section_va_parameters(1)
     assert par["m3"] == pytest.approx(ref["m3"]["value"], abs=ref["m3"]["tolerance"])
-    assert par["I1c"] + par["I3c"] == pytest.approx(ref["I1c_plus_I3c"]["value"],
-                                                    abs=ref["I1c_plus_I3c"]["tolerance"])
+    assert par["I1c"] + par["I3c"] == pytest.approx(
+        ref["I1c_plus_I3c"]["value"], abs=ref["I1c_plus_I3c"]["tolerance"]
+    )
     assert par["I1c"] == par["I3c"]
     assert par["I2c"] == pytest.approx(0.2 * 0.1**2 / 12, rel=1e-14)
 
@@ -263,8 +285,10 @@ def test_pantograph_eigenvectors_not_constant_off_the_family(pl, change):
     W = pantograph.modal_matrix_eq22(1.0)
     q = W @ np.array([0.1, math.radians(40.0)])
     Mz, Kz = W.T @ pl.M(q, par) @ W, W.T @ pl.K(q, par) @ W
-    coupling = max(abs(Mz[0, 1]) / math.sqrt(Mz[0, 0] * Mz[1, 1]),
-                   abs(Kz[0, 1]) / math.sqrt(Kz[0, 0] * Kz[1, 1]))
+    coupling = max(
+        abs(Mz[0, 1]) / math.sqrt(Mz[0, 0] * Mz[1, 1]),
+        abs(Kz[0, 1]) / math.sqrt(Kz[0, 0] * Kz[1, 1]),
+    )
     assert coupling > 1e-3
 
 
@@ -312,10 +336,8 @@ def test_pantograph_cubic_elastic_force_bidirectionally_invariant(pl):
     rest = {"theta1": 0.0, "theta2": 0.0}
     for s in np.linspace(-1.2, 1.2, 9):
         along = 2 * (par["k_lin"] * s + par["k_cub"] * s**3)
-        np.testing.assert_allclose(W.T @ pl.dUe(W @ [s, 0.0], par, rest), [along, 0.0],
-                                   atol=1e-13)
-        np.testing.assert_allclose(W.T @ pl.dUe(W @ [0.0, s], par, rest), [0.0, along],
-                                   atol=1e-13)
+        np.testing.assert_allclose(W.T @ pl.dUe(W @ [s, 0.0], par, rest), [along, 0.0], atol=1e-13)
+        np.testing.assert_allclose(W.T @ pl.dUe(W @ [0.0, s], par, rest), [0.0, along], atol=1e-13)
 
 
 def test_pantograph_gravity_invariance_eq24(pl):
@@ -347,7 +369,8 @@ def test_pantograph_geometry_and_polar_map(pl):
         np.testing.assert_allclose(foot, 0.0, atol=1e-15)
         axis = -hip
         assert pl.output("leg_length", q, params=par) == pytest.approx(
-            np.linalg.norm(axis), rel=1e-12)
+            np.linalg.norm(axis), rel=1e-12
+        )
         angle = math.atan2(axis[0], -axis[1])
         assert pl.output("leg_angle", q, params=par) == pytest.approx(angle, abs=1e-12)
 

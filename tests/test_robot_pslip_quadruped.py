@@ -23,8 +23,9 @@ def system():
 
 
 def _out(system, name, mode, x):
-    return float(system.output_function(name, mode)(0.0, x, system.parameter_vector(),
-                                                     system.input_vector()))
+    return float(
+        system.output_function(name, mode)(0.0, x, system.parameter_vector(), system.input_vector())
+    )
 
 
 def _random_states(system, n, seed=0):
@@ -32,12 +33,20 @@ def _random_states(system, n, seed=0):
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
-        out.append(system.state_vector({
-            "x": rng.uniform(-0.05, 0.05), "z": Z_EQ + rng.uniform(-0.03, 0.03),
-            "phi": rng.uniform(-0.3, 0.3), "xd": rng.uniform(-1, 1),
-            "zd": rng.uniform(-1, 1), "phid": rng.uniform(-2, 2),
-            "x_foot_h": -A + rng.uniform(-0.03, 0.03),
-            "x_foot_f": A + rng.uniform(-0.03, 0.03)}))
+        out.append(
+            system.state_vector(
+                {
+                    "x": rng.uniform(-0.05, 0.05),
+                    "z": Z_EQ + rng.uniform(-0.03, 0.03),
+                    "phi": rng.uniform(-0.3, 0.3),
+                    "xd": rng.uniform(-1, 1),
+                    "zd": rng.uniform(-1, 1),
+                    "phid": rng.uniform(-2, 2),
+                    "x_foot_h": -A + rng.uniform(-0.03, 0.03),
+                    "x_foot_f": A + rng.uniform(-0.03, 0.03),
+                }
+            )
+        )
     return out
 
 
@@ -86,27 +95,36 @@ def test_polar_coordinates_match_eq5(system):
         xx, z, phi = x[:3]
         sxh, szh = xx + A * (1 - np.cos(phi)), z - A * np.sin(phi)
         sxf, szf = xx - A * (1 - np.cos(phi)), z + A * np.sin(phi)
-        expected = [-np.arctan(sxh / szh), np.hypot(sxh, szh),
-                    -np.arctan(sxf / szf), np.hypot(sxf, szf)]
+        expected = [
+            -np.arctan(sxh / szh),
+            np.hypot(sxh, szh),
+            -np.arctan(sxf / szf),
+            np.hypot(sxf, szf),
+        ]
         got = [_out(system, n, "double", x) for n in ("alpha_h", "r_h", "alpha_f", "r_f")]
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14)
         p_num = np.array(p_task(x, system.parameter_vector())).ravel()
         np.testing.assert_allclose(p_num, expected, rtol=0, atol=1e-14)
         U = 0.5 * K_ALPHA * (expected[0] ** 2 + expected[2] ** 2) + 0.5 * K_R * (
-            (expected[1] - R0) ** 2 + (expected[3] - R0) ** 2)  # eq. 10
+            (expected[1] - R0) ** 2 + (expected[3] - R0) ** 2
+        )  # eq. 10
         assert _out(system, "U_k", "double", x) == pytest.approx(U, rel=1e-13)
 
 
 def test_pitch_torque_matches_eq11(system):
     """Eq. 11 as printed equals I_b phidd (the spring torque on the trunk, -dU_k/dphi)."""
     for x in _random_states(system, 6, seed=1):
-        o = {n: _out(system, n, "double", x) for n in
-             ("alpha_h", "r_h", "alpha_f", "r_f", "tau_k_h", "tau_k_f", "f_k_h", "f_k_f")}
+        o = {
+            n: _out(system, n, "double", x)
+            for n in ("alpha_h", "r_h", "alpha_f", "r_f", "tau_k_h", "tau_k_f", "f_k_h", "f_k_f")
+        }
         phi = x[2]
-        tau = A * (np.sin(o["alpha_h"] - phi) / o["r_h"] * o["tau_k_h"]
-                   - np.sin(o["alpha_f"] - phi) / o["r_f"] * o["tau_k_f"]
-                   - np.cos(o["alpha_h"] - phi) * o["f_k_h"]
-                   + np.cos(o["alpha_f"] - phi) * o["f_k_f"])
+        tau = A * (
+            np.sin(o["alpha_h"] - phi) / o["r_h"] * o["tau_k_h"]
+            - np.sin(o["alpha_f"] - phi) / o["r_f"] * o["tau_k_f"]
+            - np.cos(o["alpha_h"] - phi) * o["f_k_h"]
+            + np.cos(o["alpha_f"] - phi) * o["f_k_f"]
+        )
         assert I_B * _accel(system, "double", x)[2] == pytest.approx(tau, rel=1e-10, abs=1e-12)
 
 
@@ -123,8 +141,12 @@ def test_ground_forces_balance_trunk_momentum(system, mode):
             if j not in legs:
                 assert np.all(F == 0.0)
                 continue
-            arm = np.array([_out(system, f"hip_{j}_x", mode, x) - x[0],
-                            _out(system, f"hip_{j}_z", mode, x) - x[1]])
+            arm = np.array(
+                [
+                    _out(system, f"hip_{j}_x", mode, x) - x[0],
+                    _out(system, f"hip_{j}_z", mode, x) - x[1],
+                ]
+            )
             force += F
             moment += arm[0] * F[1] - arm[1] * F[0]
         weight = np.array([0.0, M_ * G])
@@ -135,10 +157,16 @@ def test_ground_forces_balance_trunk_momentum(system, mode):
 # -- linear modes and pitch decoupling (section III) -----------------------------------
 def test_linear_modes_at_equilibrium(system):
     mech = system.mechanics
-    M = np.array(ca.Function("M", [system.x, system.p], [mech.mass_matrix])(
-        system.state_vector(), system.parameter_vector()))
-    K = np.array(ca.Function("K", [system.x, system.p], [mech.stiffness_matrix(
-        with_gravity=True)])(system.state_vector(), system.parameter_vector()))
+    M = np.array(
+        ca.Function("M", [system.x, system.p], [mech.mass_matrix])(
+            system.state_vector(), system.parameter_vector()
+        )
+    )
+    K = np.array(
+        ca.Function("K", [system.x, system.p], [mech.stiffness_matrix(with_gravity=True)])(
+            system.state_vector(), system.parameter_vector()
+        )
+    )
     np.testing.assert_allclose(M, np.diag([M_, M_, I_B]), atol=0)
     w2, V = np.linalg.eig(np.linalg.solve(M, K))
     order = np.argsort(w2)
@@ -174,15 +202,15 @@ def test_pitch_decoupling_eq12(system):
     assert np.ptp(traj.state("x")) > 0.05  # it does swing
     assert np.abs(traj.state("phi")).max() <= 1e-12
     assert np.abs(traj.state("phid")).max() <= 1e-12
-    skew = simulate(system, {**init, "x_foot_f": A + 0.01}, mode="double", t_final=3.0,
-                    options=OPTS)
+    skew = simulate(
+        system, {**init, "x_foot_f": A + 0.01}, mode="double", t_final=3.0, options=OPTS
+    )
     assert np.abs(skew.state("phi")).max() > 1e-3
 
 
 def test_swing_scenario_conserves_energy_for_ten_periods(system):
     spec = pq.SCENARIOS["swing"]
-    traj = simulate(system, spec["init"], mode=spec["mode"], t_final=spec["t_final"],
-                    options=OPTS)
+    traj = simulate(system, spec["init"], mode=spec["mode"], t_final=spec["t_final"], options=OPTS)
     assert not traj.events
     x = traj.state("x")
     assert np.sum(np.diff(np.sign(x)) != 0) >= 19  # about ten periods
@@ -198,8 +226,7 @@ def test_symmetric_drop_hops_in_place(liftoff):
     simultaneous events pass through a single-support phase of ~1e-9 s), the stance is
     the harmonic vertical mode, and the hop returns to the drop height."""
     system = pq.build(liftoff=liftoff)
-    traj = simulate(system, {"z": 0.25}, mode="flight", until="apex", t_max=2.0,
-                    options=OPTS)
+    traj = simulate(system, {"z": 0.25}, mode="flight", until="apex", t_max=2.0, options=OPTS)
     names = [e.name for e in traj.events]
     assert set(names[:2]) == {"touchdown_h", "touchdown_f"}
     assert set(names[2:4]) == {"liftoff_h", "liftoff_f"}
@@ -221,12 +248,28 @@ def test_symmetric_drop_hops_in_place(liftoff):
 
 def test_drop_scenario_phases_resets_and_unilateral_forces(system):
     spec = pq.SCENARIOS["drop"]
-    traj = simulate(system, spec["init"], mode=spec["mode"], until=spec["until"],
-                    t_max=spec["t_max"], options=OPTS)
-    assert [e.name for e in traj.events] == ["touchdown_h", "touchdown_f", "liftoff_h",
-                                             "liftoff_f", "apex"]
-    assert [e.target for e in traj.events] == ["single_hind", "double", "single_front",
-                                               "flight", "flight"]
+    traj = simulate(
+        system,
+        spec["init"],
+        mode=spec["mode"],
+        until=spec["until"],
+        t_max=spec["t_max"],
+        options=OPTS,
+    )
+    assert [e.name for e in traj.events] == [
+        "touchdown_h",
+        "touchdown_f",
+        "liftoff_h",
+        "liftoff_f",
+        "apex",
+    ]
+    assert [e.target for e in traj.events] == [
+        "single_hind",
+        "double",
+        "single_front",
+        "flight",
+        "flight",
+    ]
     assert len(traj.events) >= spec["min_events"]
     t, x = traj.t, traj.x
     names = system.state_names
@@ -239,8 +282,7 @@ def test_drop_scenario_phases_resets_and_unilateral_forces(system):
             j = ev.name[-1]
             assert abs(_out(system, f"foot_{j}_z", ev.source, pre)) <= 2e-9
             anchor = post[names.index(f"x_foot_{j}")]
-            assert anchor == pytest.approx(_out(system, f"foot_{j}_x", ev.source, pre),
-                                           abs=1e-15)
+            assert anchor == pytest.approx(_out(system, f"foot_{j}_x", ev.source, pre), abs=1e-15)
     # unilateral contact: the normal forces never pull (up to the guard shift)
     for j in "hf":
         assert traj.output(f"F_z_{j}").min() >= -2 * pq.EPS_LIFTOFF
@@ -258,13 +300,19 @@ def test_mechanics_of_double_support(system):
     mech = system.mechanics
     assert mech.nq == 3
     U = mech.elastic_potential + mech.gravity_potential
-    qdd = ca.Function("qdd", [system.x, system.p],
-                      [-ca.solve(mech.mass_matrix, ca.gradient(U, mech.q))])
+    qdd = ca.Function(
+        "qdd", [system.x, system.p], [-ca.solve(mech.mass_matrix, ca.gradient(U, mech.q))]
+    )
     for x in _random_states(system, 3, seed=3):
-        np.testing.assert_allclose(np.array(qdd(x, system.parameter_vector())).ravel(),
-                                   _accel(system, "double", x), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            np.array(qdd(x, system.parameter_vector())).ravel(),
+            _accel(system, "double", x),
+            rtol=1e-12,
+            atol=1e-12,
+        )
     feet = ca.Function("feet", [system.x], [mech.points["foot_h"], mech.points["foot_f"]])
     x0 = system.state_vector()
-    np.testing.assert_allclose(np.hstack([np.array(v).ravel() for v in feet(x0)]),
-                               [-A, 0.0, A, 0.0])
+    np.testing.assert_allclose(
+        np.hstack([np.array(v).ravel() for v in feet(x0)]), [-A, 0.0, A, 0.0]
+    )
     assert set(system.conservative_modes) == set(system.mode_names)

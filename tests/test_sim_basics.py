@@ -44,23 +44,27 @@ def test_bouncing_ball_matches_closed_form_and_its_sensitivities(ball):
     np.testing.assert_allclose(traj.event_times(), times, rtol=1e-10)
     sens = traj.sensitivities
     # columns: x0 = (z, zd); p = (g, e)
-    np.testing.assert_allclose(sens.event_time_dx0[:, 0], [b["dt_dz0"] for b in exact],
-                               rtol=1e-9)
-    np.testing.assert_allclose(sens.event_time_dp[:, 1], [b["dt_de"] for b in exact],
-                               rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(sens.event_time_dx0[:, 0], [b["dt_dz0"] for b in exact], rtol=1e-9)
+    np.testing.assert_allclose(
+        sens.event_time_dp[:, 1], [b["dt_de"] for b in exact], rtol=1e-9, atol=1e-12
+    )
     # final state of the last flight in closed form: z = v (t - tk) - g (t - tk)^2 / 2
     tk = times[-1]
     v = e ** len(times) * math.sqrt(2 * g * z0)
     s = 2.0 - tk
-    np.testing.assert_allclose(traj.final_state, [v * s - g * s**2 / 2, v - g * s],
-                               rtol=1e-9)
+    np.testing.assert_allclose(traj.final_state, [v * s - g * s**2 / 2, v - g * s], rtol=1e-9)
 
 
 def test_erk_and_rosenbrock_agree(slip):
     init = {"y": 1.0, "vx": 5.0, "vy": -0.2}
     a = simulate(slip, init, until="apex", dense=False)
-    b = simulate(slip, init, until="apex", dense=False,
-                 options=SimOptions(method="rosenbrock", rtol=1e-11, atol=1e-11))
+    b = simulate(
+        slip,
+        init,
+        until="apex",
+        dense=False,
+        options=SimOptions(method="rosenbrock", rtol=1e-11, atol=1e-11),
+    )
     assert_close_scaled(b.final_state, a.final_state, 1e-7, "final state")
     assert_close_scaled(b.event_times(), a.event_times(), 1e-7, "event times")
 
@@ -81,7 +85,7 @@ def test_until_ends_with_post_reset_state_and_mode(slip):
     assert traj.status == "event" and traj.final_mode == "stance"
     p = traj.params
     l0, alpha0 = p[2], p[3]
-    x, y, *_ , x_foot = traj.final_state
+    x, y, *_, x_foot = traj.final_state
     assert y == pytest.approx(l0 * math.sin(alpha0), abs=1e-12)
     assert x_foot == pytest.approx(x + l0 * math.cos(alpha0), abs=1e-12)
 
@@ -143,8 +147,12 @@ def test_flowmap_jacobian_matches_simulate_sensitivities(slip):
 @settings(max_examples=15, deadline=None)
 @given(height=st.floats(0.95, 1.15), speed=st.floats(3.0, 7.0), vy=st.floats(-1.0, -0.05))
 def test_slip_conserves_energy_over_a_stride(slip, height, speed, vy):
-    traj = simulate(slip, {"y": height, "vx": speed, "vy": vy}, until="apex",
-                    options=SimOptions(rtol=1e-12, atol=1e-12))
+    traj = simulate(
+        slip,
+        {"y": height, "vx": speed, "vy": vy},
+        until="apex",
+        options=SimOptions(rtol=1e-12, atol=1e-12),
+    )
     energy = traj.output("energy")
     assert np.abs(energy / energy[0] - 1).max() < 1e-9
 
@@ -233,8 +241,12 @@ def test_mass_matrix_not_positive_definite_is_rejected():
 def test_pendulum_from_multibody_has_the_textbook_period():
     pend = _pendulum(1.0)
     amp = 1e-3
-    traj = simulate(pend, {"th": amp}, t_final=2 * math.pi / math.sqrt(9.81),
-                    options=SimOptions(rtol=1e-12, atol=1e-12))
+    traj = simulate(
+        pend,
+        {"th": amp},
+        t_final=2 * math.pi / math.sqrt(9.81),
+        options=SimOptions(rtol=1e-12, atol=1e-12),
+    )
     # small-amplitude pendulum returns to its start after one linear period
     assert traj.final_state[0] == pytest.approx(amp, rel=1e-6)
 
@@ -286,8 +298,9 @@ def _resting_leg_in_free_fall():
 def test_max_step_keeps_sensitivities_of_exact_nominal_motions_accurate():
     sys_ = _resting_leg_in_free_fall()
     exact = math.cos(20.0 * 0.5)  # d th(T) / d th0 of the linear oscillator
-    bounded = simulate(sys_, t_final=0.5, sensitivities=True, dense=False,
-                       options=SimOptions(max_step=1e-3))
+    bounded = simulate(
+        sys_, t_final=0.5, sensitivities=True, dense=False, options=SimOptions(max_step=1e-3)
+    )
     assert bounded.sensitivities.dxf_dx0[1, 1] == pytest.approx(exact, rel=1e-7)
     fm = FlowMap(sys_, t_final=0.5, options=SimOptions(max_step=1e-3))
     assert fm.jacobian(np.zeros(4))[2][1, 1] == pytest.approx(exact, rel=1e-7)

@@ -29,10 +29,10 @@ def test_casadi_matches_scipy_reference(model, scenario, spec):
     system = build(model, spec)
     x0 = _init(system, spec)
     kw = run_kwargs(spec)
-    traj = simulate(system, x0, options=options(spec, rtol=1e-11, atol=1e-11), dense=False,
-                    **kw)
-    ref = simulate_reference(system, x0, method=spec.get("reference_method", "DOP853"),
-                             rtol=1e-12, atol=1e-12, **kw)
+    traj = simulate(system, x0, options=options(spec, rtol=1e-11, atol=1e-11), dense=False, **kw)
+    ref = simulate_reference(
+        system, x0, method=spec.get("reference_method", "DOP853"), rtol=1e-12, atol=1e-12, **kw
+    )
     assert len(traj.events) >= spec.get("min_events", 0)
     assert [e.name for e in traj.events] == [e.name for e in ref.events]
     assert_close_scaled(traj.event_times(), ref.event_times(), 1e-8, "event times")
@@ -43,12 +43,17 @@ def test_casadi_matches_scipy_reference(model, scenario, spec):
 CONSERVATIVE = [(m, s, sp) for m, s, sp in SCENARIOS if sp.get("conservative")]
 
 
-@pytest.mark.parametrize(("model", "scenario", "spec"), CONSERVATIVE,
-                         ids=[f"{m}-{s}" for m, s, _ in CONSERVATIVE])
+@pytest.mark.parametrize(
+    ("model", "scenario", "spec"), CONSERVATIVE, ids=[f"{m}-{s}" for m, s, _ in CONSERVATIVE]
+)
 def test_energy_is_conserved(model, scenario, spec):
     system = build(model, spec)
-    traj = simulate(system, _init(system, spec), options=options(spec, rtol=1e-12, atol=1e-12),
-                    **run_kwargs(spec))
+    traj = simulate(
+        system,
+        _init(system, spec),
+        options=options(spec, rtol=1e-12, atol=1e-12),
+        **run_kwargs(spec),
+    )
     energy = traj.output("energy")
     scale = max(abs(energy).max(), 1e-300)
     drift = np.abs(energy - energy[0]).max() / scale
@@ -84,8 +89,7 @@ def test_sensitivities_match_central_differences(model, scenario, spec):
         fd = central_difference(lambda s, v=v: end(x0 + s[0] * v, p), np.zeros(1), h)[:, 0]
         assert_close_scaled(exact_x @ v, fd, 1e-6, f"d(end)/dx0 along direction {k}")
         if p.size:
-            w = rng.standard_normal(p.size) * np.maximum(spec.get("fd_param_floor", 1.0),
-                                                         np.abs(p))
+            w = rng.standard_normal(p.size) * np.maximum(spec.get("fd_param_floor", 1.0), np.abs(p))
             fd = central_difference(lambda s, w=w: end(x0, p + s[0] * w), np.zeros(1), h)[:, 0]
             assert_close_scaled(exact_p @ w, fd, 1e-6, f"d(end)/dp along direction {k}")
 

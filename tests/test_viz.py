@@ -9,7 +9,7 @@ from PIL import Image
 
 from eigengait import robots
 from eigengait.errors import ModelError
-from eigengait.model.hybrid import HybridSystemBuilder
+from eigengait.model.builder import HybridSystemBuilder
 from eigengait.sim import simulate
 from eigengait.viz import animate_trajectory, energy_drift, plot_trajectory
 from eigengait.viz.animate import frame_indices, point_positions, registered_drawing
@@ -43,7 +43,13 @@ def test_plot_has_a_panel_per_state_and_energy(slip_stride, tmp_path):
     fig = plot_trajectory(slip_stride, path)
     panels = [ax for ax in fig.axes if ax.get_visible()]
     assert [ax.get_ylabel() for ax in panels] == [
-        "x [m]", "y [m]", "vx [m/s]", "vy [m/s]", "x_foot [m]", "energy - E0"]
+        "x [m]",
+        "y [m]",
+        "vx [m/s]",
+        "vy [m/s]",
+        "x_foot [m]",
+        "energy - E0",
+    ]
     with Image.open(path) as im:
         width, height = fig.get_size_inches() * DPI
         assert im.size == (round(width), round(height))
@@ -52,7 +58,8 @@ def test_plot_has_a_panel_per_state_and_energy(slip_stride, tmp_path):
     for ax in panels:
         dashed = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]
         assert sorted(ln.get_xdata()[0] for ln in dashed) == pytest.approx(
-            [e.time for e in slip_stride.events])
+            [e.time for e in slip_stride.events]
+        )
         assert len(ax.patches) == len(runs) == 3
     # the energy panel shows E - E0 of a conservative model: tiny
     energy_line = panels[-1].get_lines()[-1]
@@ -61,8 +68,7 @@ def test_plot_has_a_panel_per_state_and_energy(slip_stride, tmp_path):
 
 def test_plot_subset_of_states(slip_stride):
     fig = plot_trajectory(slip_stride, states=["y"])
-    assert [ax.get_ylabel() for ax in fig.axes if ax.get_visible()] == ["y [m]",
-                                                                       "energy - E0"]
+    assert [ax.get_ylabel() for ax in fig.axes if ax.get_visible()] == ["y [m]", "energy - E0"]
     with pytest.raises(ModelError, match="unknown state 'z'"):
         plot_trajectory(slip_stride, states=["z"])
 

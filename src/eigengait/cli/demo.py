@@ -28,8 +28,9 @@ MAX_FRAMES, QUICK_FRAMES = 120, 30
 DRIFT_TOL = 1e-6  # relative energy drift allowed in a conservative scenario
 
 
-def demo_plan(*, quick: bool = False, models: Sequence[str] | None = None
-              ) -> tuple[list[tuple[str, str, dict]], list[dict]]:
+def demo_plan(
+    *, quick: bool = False, models: Sequence[str] | None = None
+) -> tuple[list[tuple[str, str, dict]], list[dict]]:
     """The runs ``(model, scenario, spec)`` and the skipped models ``{"model", "reason"}``
     (unknown names, modules that fail to import, modules without ``SCENARIOS``)."""
     from eigengait import robots
@@ -60,8 +61,13 @@ def demo_plan(*, quick: bool = False, models: Sequence[str] | None = None
     return runs, skipped
 
 
-def run_demo(out: str | Path, *, quick: bool = False, models: Sequence[str] | None = None,
-             progress: bool = True) -> dict:
+def run_demo(
+    out: str | Path,
+    *,
+    quick: bool = False,
+    models: Sequence[str] | None = None,
+    progress: bool = True,
+) -> dict:
     """Run the demo into the directory ``out``; returns the summary (also written to
     ``out/summary.json``, with ``out/index.html``)."""
     out = Path(out)
@@ -73,18 +79,21 @@ def run_demo(out: str | Path, *, quick: bool = False, models: Sequence[str] | No
     bar = tqdm(plan, desc="eigengait demo", unit="run", disable=not progress, leave=True)
     for name, scen, spec in bar:
         bar.set_postfix_str(f"{name}/{scen}")
-        runs.append(_run_one(out, name, scen, spec, cache,
-                             QUICK_FRAMES if quick else MAX_FRAMES))
+        runs.append(_run_one(out, name, scen, spec, cache, QUICK_FRAMES if quick else MAX_FRAMES))
     bar.close()
-    summary = {"eigengait_version": __version__, "quick": quick, "out": str(out),
-               "runs": runs, "skipped": skipped,
-               "ok": sum(r["error"] is None for r in runs),
-               "failed": sum(r["error"] is not None for r in runs),
-               "wall_time": time.perf_counter() - start}
+    summary = {
+        "eigengait_version": __version__,
+        "quick": quick,
+        "out": str(out),
+        "runs": runs,
+        "skipped": skipped,
+        "ok": sum(r["error"] is None for r in runs),
+        "failed": sum(r["error"] is not None for r in runs),
+        "wall_time": time.perf_counter() - start,
+    }
     from eigengait.cli.main import jsonable
 
-    (out / "summary.json").write_text(json.dumps(jsonable(summary), indent=1,
-                                                 allow_nan=False))
+    (out / "summary.json").write_text(json.dumps(jsonable(summary), indent=1, allow_nan=False))
     (out / "index.html").write_text(render_index(summary))
     return summary
 
@@ -100,8 +109,9 @@ def _system(name: str, options: Mapping, cache: dict):
         except ValueError:
             raise
         except Exception as err:
-            raise ModelLoadError(f"model {name!r} failed to build: {type(err).__name__}: "
-                                 f"{err}") from err
+            raise ModelLoadError(
+                f"model {name!r} failed to build: {type(err).__name__}: {err}"
+            ) from err
     return cache[key]
 
 
@@ -112,17 +122,31 @@ def _run_one(out: Path, name: str, scen: str, spec: dict, cache: dict, frames: i
     from eigengait.viz import animate_trajectory, plot_trajectory
     from eigengait.viz.plots import energy_samples
 
-    row: dict[str, Any] = {"model": name, "scenario": scen, "status": None, "events": 0,
-                           "event_counts": {}, "t_final": None, "energy_initial": None,
-                           "energy_drift": None, "conservative": bool(spec.get("conservative")),
-                           "checks": [], "png": None, "gif": None, "error": None,
-                           "wall_time": None}
+    row: dict[str, Any] = {
+        "model": name,
+        "scenario": scen,
+        "status": None,
+        "events": 0,
+        "event_counts": {},
+        "t_final": None,
+        "energy_initial": None,
+        "energy_drift": None,
+        "conservative": bool(spec.get("conservative")),
+        "checks": [],
+        "png": None,
+        "gif": None,
+        "error": None,
+        "wall_time": None,
+    }
     t0 = time.perf_counter()
     traj = None
     try:
         system = _system(name, spec.get("options", {}) or {}, cache)
-        kw = {k: spec[k] for k in ("params", "inputs", "mode", "t_final", "until", "t_max")
-              if k in spec}
+        kw = {
+            k: spec[k]
+            for k in ("params", "inputs", "mode", "t_final", "until", "t_max")
+            if k in spec
+        }
         opts = SimOptions(method=spec.get("method", "erk"))
         traj = simulate(system, spec.get("init"), options=opts, **kw)
     except SimulationError as err:
@@ -131,18 +155,24 @@ def _run_one(out: Path, name: str, scen: str, spec: dict, cache: dict, frames: i
     except Exception as err:  # keep going: the demo reports every failure in the table
         row["error"] = f"{type(err).__name__}: {err}"
     if traj is not None:
-        row.update(status=traj.status, events=len(traj.events), t_final=traj.t_final,
-                   event_counts=dict(Counter(e.name for e in traj.events)))
+        row.update(
+            status=traj.status,
+            events=len(traj.events),
+            t_final=traj.t_final,
+            event_counts=dict(Counter(e.name for e in traj.events)),
+        )
         energy = energy_samples(traj)
         if energy is not None and energy.size:
             row["energy_initial"] = float(energy[0])
-            row["energy_drift"] = float(abs(energy - energy[0]).max()
-                                        / max(abs(energy[0]), 1e-12))
+            row["energy_drift"] = float(abs(energy - energy[0]).max() / max(abs(energy[0]), 1e-12))
         row["checks"] = _checks(row, spec)
         stem = f"{name}-{scen}"
         try:
-            plot_trajectory(traj, out / f"{stem}.png", title=f"{name} / {scen}: "
-                            f"{traj.status}, {len(traj.events)} events")
+            plot_trajectory(
+                traj,
+                out / f"{stem}.png",
+                title=f"{name} / {scen}: {traj.status}, {len(traj.events)} events",
+            )
             row["png"] = f"{stem}.png"
             drawing = getattr(load_module(name), "DRAWING", None)
             animate_trajectory(traj, out / f"{stem}.gif", max_frames=frames, drawing=drawing)
@@ -174,8 +204,11 @@ def render_index(summary: Mapping) -> str:
     rows = []
     for r in summary["runs"]:
         counts = ", ".join(f"{k} x{v}" for k, v in r["event_counts"].items())
-        check = "ok" if not r["checks"] and not r["error"] else "; ".join(
-            [*r["checks"], *([r["error"]] if r["error"] else [])])
+        check = (
+            "ok"
+            if not r["checks"] and not r["error"]
+            else "; ".join([*r["checks"], *([r["error"]] if r["error"] else [])])
+        )
         drift = _fmt(r["energy_drift"], ".2e")
         if drift and not r["conservative"]:
             drift += " (dissipative)"
@@ -184,16 +217,23 @@ def render_index(summary: Mapping) -> str:
             f"<td>{esc(r['scenario'])}</td><td>{esc(str(r['status']))}</td>"
             f"<td>{r['events']}</td><td>{esc(counts)}</td><td>{_fmt(r['t_final'])}</td>"
             f"<td>{_fmt(r['energy_initial'], '.6g')}</td><td>{esc(drift)}</td>"
-            f"<td>{esc(check)}</td><td>{_fmt(r['wall_time'], '.2f')}</td></tr>")
+            f"<td>{esc(check)}</td><td>{_fmt(r['wall_time'], '.2f')}</td></tr>"
+        )
     figures = []
     for r in summary["runs"]:
-        media = "".join(f"<a href='{esc(f)}'><img src='{esc(f)}' alt='{esc(f)}'></a>"
-                        for f in (r["png"], r["gif"]) if f)
+        media = "".join(
+            f"<a href='{esc(f)}'><img src='{esc(f)}' alt='{esc(f)}'></a>"
+            for f in (r["png"], r["gif"])
+            if f
+        )
         if media:
-            figures.append(f"<section><h3>{esc(r['model'])} / {esc(r['scenario'])}</h3>"
-                           f"<div class='media'>{media}</div></section>")
-    skipped = "".join(f"<li><b>{esc(s['model'])}</b>: {esc(s['reason'])}</li>"
-                      for s in summary["skipped"])
+            figures.append(
+                f"<section><h3>{esc(r['model'])} / {esc(r['scenario'])}</h3>"
+                f"<div class='media'>{media}</div></section>"
+            )
+    skipped = "".join(
+        f"<li><b>{esc(s['model'])}</b>: {esc(s['reason'])}</li>" for s in summary["skipped"]
+    )
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>eigengait demo</title>
 <style>
@@ -204,32 +244,39 @@ th {{ background: #eef; }} tr.bad td {{ background: #fde8e8; }}
 .media img {{ max-width: 48%; vertical-align: top; margin: 0.2em; border: 1px solid #ddd; }}
 </style></head><body>
 <h1>eigengait demo</h1>
-<p>eigengait {esc(summary['eigengait_version'])}{' (quick)' if summary['quick'] else ''}:
-{summary['ok']} runs finished, {summary['failed']} failed, {len(summary['skipped'])} models
-skipped, {summary['wall_time']:.1f} s. Energy drift is max |E(t) - E(0)| / |E(0)| along the
+<p>eigengait {esc(summary["eigengait_version"])}{" (quick)" if summary["quick"] else ""}:
+{summary["ok"]} runs finished, {summary["failed"]} failed, {len(summary["skipped"])} models
+skipped, {summary["wall_time"]:.1f} s. Energy drift is max |E(t) - E(0)| / |E(0)| along the
 run; it is a check only for conservative scenarios. Data: <a href="summary.json">summary.json</a>.
 </p>
 <table><thead><tr><th>model</th><th>scenario</th><th>status</th><th>events</th>
 <th>event counts</th><th>final time [s]</th><th>E(0)</th><th>energy drift</th>
 <th>checks</th><th>wall time [s]</th></tr></thead>
-<tbody>{''.join(rows)}</tbody></table>
-{f'<h2>Skipped models</h2><ul>{skipped}</ul>' if skipped else ''}
+<tbody>{"".join(rows)}</tbody></table>
+{f"<h2>Skipped models</h2><ul>{skipped}</ul>" if skipped else ""}
 <h2>Figures and animations</h2>
-{''.join(figures)}
+{"".join(figures)}
 </body></html>
 """
 
 
 def demo_text(summary: Mapping) -> str:
     """Plain-text report of a demo summary (one line per run)."""
-    lines = [f"eigengait demo: {summary['ok']} runs ok, {summary['failed']} failed, "
-             f"{len(summary['skipped'])} models skipped ({summary['wall_time']:.1f} s)"]
+    lines = [
+        f"eigengait demo: {summary['ok']} runs ok, {summary['failed']} failed, "
+        f"{len(summary['skipped'])} models skipped ({summary['wall_time']:.1f} s)"
+    ]
     for r in summary["runs"]:
-        state = "ok" if not r["checks"] and not r["error"] else "; ".join(
-            [*r["checks"], *([r["error"]] if r["error"] else [])])
-        lines.append(f"  {r['model']}/{r['scenario']}: {r['status']}, {r['events']} events, "
-                     f"t_final {_fmt(r['t_final'])}, drift {_fmt(r['energy_drift'], '.2e')}"
-                     f" - {state}")
+        state = (
+            "ok"
+            if not r["checks"] and not r["error"]
+            else "; ".join([*r["checks"], *([r["error"]] if r["error"] else [])])
+        )
+        lines.append(
+            f"  {r['model']}/{r['scenario']}: {r['status']}, {r['events']} events, "
+            f"t_final {_fmt(r['t_final'])}, drift {_fmt(r['energy_drift'], '.2e')}"
+            f" - {state}"
+        )
     lines += [f"  skipped {s['model']}: {s['reason']}" for s in summary["skipped"]]
     lines.append(f"wrote {Path(summary['out']) / 'index.html'}")
     return "\n".join(lines)

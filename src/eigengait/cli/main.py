@@ -69,11 +69,11 @@ def parse_assignments(texts: Sequence[str] | None, flag: str) -> dict[str, float
             try:
                 num = float(value)
             except ValueError:
-                raise UsageError(f"{flag}: value of {key!r} must be a number, got "
-                                 f"{value!r}") from None
+                raise UsageError(
+                    f"{flag}: value of {key!r} must be a number, got {value!r}"
+                ) from None
             if not math.isfinite(num):
-                raise UsageError(f"{flag}: value of {key!r} must be a finite number, got "
-                                 f"{value!r}")
+                raise UsageError(f"{flag}: value of {key!r} must be a finite number, got {value!r}")
             out[key] = num
     return out
 
@@ -130,8 +130,9 @@ def load_module(name: str) -> ModuleType:
     try:
         return robots.module(name)
     except Exception as err:
-        raise ModelLoadError(f"model {name!r} could not be imported: "
-                             f"{type(err).__name__}: {err}") from err
+        raise ModelLoadError(
+            f"model {name!r} could not be imported: {type(err).__name__}: {err}"
+        ) from err
 
 
 def resolve_options(name: str, module: ModuleType, given: Mapping[str, str]) -> dict:
@@ -142,14 +143,15 @@ def resolve_options(name: str, module: ModuleType, given: Mapping[str, str]) -> 
         if not allowed:
             raise ModelError(f"--option: model {name!r} has no build options (got {key!r})")
         if key not in allowed:
-            raise ModelError(f"--option: {unknown_name('option', key, allowed)} "
-                             f"(model {name!r})")
+            raise ModelError(f"--option: {unknown_name('option', key, allowed)} (model {name!r})")
         choices = allowed[key]
         if isinstance(choices, list | tuple | set | frozenset):
             match = [c for c in choices if str(c).lower() == text.lower()]
             if not match:
-                raise ModelError(f"--option: {key}={text!r} is not allowed for model {name!r}; "
-                                 f"choices: {', '.join(map(str, choices))}")
+                raise ModelError(
+                    f"--option: {key}={text!r} is not allowed for model {name!r}; "
+                    f"choices: {', '.join(map(str, choices))}"
+                )
             out[key] = match[0]
         else:
             out[key] = text
@@ -166,8 +168,9 @@ def build_model(name: str, options: Mapping[str, str] | None = None):
     except ModelError:
         raise
     except Exception as err:
-        raise ModelLoadError(f"model {name!r} failed to build with options {opts}: "
-                             f"{type(err).__name__}: {err}") from err
+        raise ModelLoadError(
+            f"model {name!r} failed to build with options {opts}: {type(err).__name__}: {err}"
+        ) from err
     return system, module, opts
 
 
@@ -188,15 +191,27 @@ def cmd_models(args: argparse.Namespace) -> tuple[dict, str]:
         except ModelLoadError as err:
             rows.append({"name": name, "available": False, "summary": "", "error": str(err)})
             continue
-        rows.append({"name": name, "available": True, "summary": summary_line(module),
-                     "citation": getattr(module, "CITATION", ""),
-                     "options": getattr(module, "OPTIONS", {}) or {},
-                     "scenarios": list(getattr(module, "SCENARIOS", {}) or {})})
+        rows.append(
+            {
+                "name": name,
+                "available": True,
+                "summary": summary_line(module),
+                "citation": getattr(module, "CITATION", ""),
+                "options": getattr(module, "OPTIONS", {}) or {},
+                "scenarios": list(getattr(module, "SCENARIOS", {}) or {}),
+            }
+        )
     width = max((len(r["name"]) for r in rows), default=4)
-    lines = [f"{r['name']:<{width}}  " + (r["summary"] if r["available"]
-                                           else f"(unavailable: {r['error']})") for r in rows]
-    payload = {"models": rows, "count": len(rows),
-               "unavailable": [r["name"] for r in rows if not r["available"]]}
+    lines = [
+        f"{r['name']:<{width}}  "
+        + (r["summary"] if r["available"] else f"(unavailable: {r['error']})")
+        for r in rows
+    ]
+    payload = {
+        "models": rows,
+        "count": len(rows),
+        "unavailable": [r["name"] for r in rows if not r["available"]],
+    }
     return payload, "\n".join(lines)
 
 
@@ -219,16 +234,30 @@ def describe_model(system, module: ModuleType, options: Mapping) -> dict:
         "doc": doc,
         "citation": getattr(module, "CITATION", "") or system.citation,
         "initial_mode": system.initial_mode,
-        "parameters": [{"name": p.name, "default": p.default, "unit": p.unit, "doc": p.doc}
-                       for p in system.parameters],
-        "states": [{"name": n, "default": d, "unit": units.get(n, "")}
-                   for n, d in zip(system.state_names, system.default_state, strict=True)],
-        "inputs": [{"name": n, "default": d, "unit": in_units.get(n, "")}
-                   for n, d in zip(system.input_names, system.input_defaults, strict=True)],
-        "modes": [{"name": m, "conservative": m in system.conservative_modes,
-                   "outputs": list(system.modes[m].outputs)} for m in system.mode_names],
-        "events": [{"name": tr.name, "source": tr.source, "target": tr.target,
-                    "direction": tr.direction} for tr in system.transitions],
+        "parameters": [
+            {"name": p.name, "default": p.default, "unit": p.unit, "doc": p.doc}
+            for p in system.parameters
+        ],
+        "states": [
+            {"name": n, "default": d, "unit": units.get(n, "")}
+            for n, d in zip(system.state_names, system.default_state, strict=True)
+        ],
+        "inputs": [
+            {"name": n, "default": d, "unit": in_units.get(n, "")}
+            for n, d in zip(system.input_names, system.input_defaults, strict=True)
+        ],
+        "modes": [
+            {
+                "name": m,
+                "conservative": m in system.conservative_modes,
+                "outputs": list(system.modes[m].outputs),
+            }
+            for m in system.mode_names
+        ],
+        "events": [
+            {"name": tr.name, "source": tr.source, "target": tr.target, "direction": tr.direction}
+            for tr in system.transitions
+        ],
         "outputs": list(outputs.values()),
         "reference": getattr(module, "REFERENCE", {}) or {},
         "options": getattr(module, "OPTIONS", {}) or {},
@@ -242,27 +271,41 @@ def describe_model(system, module: ModuleType, options: Mapping) -> dict:
 def cmd_model_show(args: argparse.Namespace) -> tuple[dict, str]:
     system, module, opts = build_model(args.name, parse_options(args.option))
     info = describe_model(system, module, opts)
-    text = [f"{info['name']}: {info['summary']}", f"citation: {info['citation']}",
-            f"initial mode: {info['initial_mode']}", "", "parameters:"]
-    text += [f"  {p['name']:<12} = {p['default']:<12.6g} {p['unit']:<8} {p['doc']}"
-             for p in info["parameters"]]
-    text += ["states:"] + [f"  {s['name']:<12} = {s['default']:<12.6g} {s['unit']}"
-                           for s in info["states"]]
+    text = [
+        f"{info['name']}: {info['summary']}",
+        f"citation: {info['citation']}",
+        f"initial mode: {info['initial_mode']}",
+        "",
+        "parameters:",
+    ]
+    text += [
+        f"  {p['name']:<12} = {p['default']:<12.6g} {p['unit']:<8} {p['doc']}"
+        for p in info["parameters"]
+    ]
+    text += ["states:"] + [
+        f"  {s['name']:<12} = {s['default']:<12.6g} {s['unit']}" for s in info["states"]
+    ]
     if info["inputs"]:
-        text += ["inputs:"] + [f"  {i['name']:<12} = {i['default']:<12.6g} {i['unit']}"
-                               for i in info["inputs"]]
+        text += ["inputs:"] + [
+            f"  {i['name']:<12} = {i['default']:<12.6g} {i['unit']}" for i in info["inputs"]
+        ]
     text += ["modes: " + ", ".join(m["name"] for m in info["modes"]), "events:"]
-    text += [f"  {e['name']:<12} {e['source']} -> {e['target'] or '(end)'} ({e['direction']})"
-             for e in info["events"]]
+    text += [
+        f"  {e['name']:<12} {e['source']} -> {e['target'] or '(end)'} ({e['direction']})"
+        for e in info["events"]
+    ]
     text += ["outputs: " + ", ".join(o["name"] for o in info["outputs"])]
     if info["options"]:
-        text += ["options: " + "; ".join(f"{k}: {', '.join(map(str, v))}"
-                                         for k, v in info["options"].items())]
+        text += [
+            "options: "
+            + "; ".join(f"{k}: {', '.join(map(str, v))}" for k, v in info["options"].items())
+        ]
     if info["reference"]:
         text += ["reference values:"] + [
             f"  {k}: {v.get('value') if isinstance(v, Mapping) else v} "
             f"{v.get('unit', '') if isinstance(v, Mapping) else ''}"
-            for k, v in info["reference"].items()]
+            for k, v in info["reference"].items()
+        ]
     if info["scenarios"]:
         text += ["scenarios: " + ", ".join(info["scenarios"])]
     return info, "\n".join(text)
@@ -296,9 +339,18 @@ def cmd_simulate(args: argparse.Namespace) -> tuple[dict, str]:
         sim_kw["atol"] = args.atol
     sim_opts = SimOptions(**sim_kw)
     try:
-        traj = simulate(system, init, params=params, inputs=inputs, mode=args.mode,
-                        t_final=args.t_final, until=args.until, t_max=args.t_max,
-                        options=sim_opts, sensitivities=args.sensitivities)
+        traj = simulate(
+            system,
+            init,
+            params=params,
+            inputs=inputs,
+            mode=args.mode,
+            t_final=args.t_final,
+            until=args.until,
+            t_max=args.t_max,
+            options=sim_opts,
+            sensitivities=args.sensitivities,
+        )
     except SimulationError as err:  # still draw the run so far: it shows what went wrong
         if err.partial is not None and len(err.partial.t) > 1:
             with contextlib.suppress(Exception):
@@ -306,17 +358,24 @@ def cmd_simulate(args: argparse.Namespace) -> tuple[dict, str]:
         raise
     payload = trajectory_summary(traj)
     payload["build_options"] = opts
-    payload["sim_options"] = {"method": sim_opts.method, "rtol": sim_opts.rtol,
-                              "atol": sim_opts.atol}
+    payload["sim_options"] = {
+        "method": sim_opts.method,
+        "rtol": sim_opts.rtol,
+        "atol": sim_opts.atol,
+    }
     payload["files"] = write_outputs(traj, args, module)
     if traj.sensitivities is not None:
         s = traj.sensitivities
         payload["sensitivities"] = {
             "state_names": list(system.state_names),
             "parameter_names": list(system.parameter_names),
-            "dxf_dx0": s.dxf_dx0, "dxf_dp": s.dxf_dp, "dtf_dx0": s.dtf_dx0,
-            "dtf_dp": s.dtf_dp, "event_time_dx0": s.event_time_dx0,
-            "event_time_dp": s.event_time_dp}
+            "dxf_dx0": s.dxf_dx0,
+            "dxf_dp": s.dxf_dp,
+            "dtf_dx0": s.dtf_dx0,
+            "dtf_dp": s.dtf_dp,
+            "event_time_dx0": s.event_time_dx0,
+            "event_time_dp": s.event_time_dp,
+        }
     return payload, simulation_text(payload)
 
 
@@ -333,8 +392,9 @@ def write_outputs(traj, args: argparse.Namespace, module: ModuleType) -> dict[st
     if args.animate:
         from eigengait.viz import animate_trajectory
 
-        files["animate"] = str(animate_trajectory(traj, args.animate,
-                                                  drawing=getattr(module, "DRAWING", None)))
+        files["animate"] = str(
+            animate_trajectory(traj, args.animate, drawing=getattr(module, "DRAWING", None))
+        )
     return files
 
 
@@ -349,22 +409,31 @@ def trajectory_summary(traj) -> dict:
     energy = energy_samples(traj)
     if energy is not None and energy.size:
         drift = np.max(np.abs(energy - energy[0])) / max(abs(energy[0]), 1e-12)
-        payload["energy"] = {"initial": float(energy[0]), "final": float(energy[-1]),
-                             "max_relative_drift": float(drift)}
+        payload["energy"] = {
+            "initial": float(energy[0]),
+            "final": float(energy[-1]),
+            "max_relative_drift": float(drift),
+        }
     return payload
 
 
 def simulation_text(p: Mapping) -> str:
-    lines = [f"{p['model']}: status {p['status']}, t_final = {p['t_final']:.6g} s, "
-             f"final mode {p['final_mode']}, {len(p['events'])} events"]
-    lines += [f"  {e['time']:12.6f}  {e['name']:<12} {e['source']} -> {e['target'] or '(end)'}"
-              for e in p["events"]]
+    lines = [
+        f"{p['model']}: status {p['status']}, t_final = {p['t_final']:.6g} s, "
+        f"final mode {p['final_mode']}, {len(p['events'])} events"
+    ]
+    lines += [
+        f"  {e['time']:12.6f}  {e['name']:<12} {e['source']} -> {e['target'] or '(end)'}"
+        for e in p["events"]
+    ]
     lines.append("final state:")
     lines += [f"  {k:<12} = {v:.10g}" for k, v in p["final_state"].items()]
     if "energy" in p:
         e = p["energy"]
-        lines.append(f"energy: initial {e['initial']:.8g}, final {e['final']:.8g}, "
-                     f"max relative drift {e['max_relative_drift']:.3g}")
+        lines.append(
+            f"energy: initial {e['initial']:.8g}, final {e['final']:.8g}, "
+            f"max relative drift {e['max_relative_drift']:.3g}"
+        )
     lines += [f"wrote {kind}: {path}" for kind, path in p.get("files", {}).items()]
     return "\n".join(lines)
 
@@ -377,27 +446,45 @@ def write_trajectory(traj, path: str | Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     sys_ = traj.system
     if path.suffix.lower() == ".json":
-        doc = {"model": sys_.name, "status": traj.status, "state_names": sys_.state_names,
-               "t": traj.t, "x": traj.x, "mode": traj.mode,
-               "events": [e.as_dict() for e in traj.events],
-               "params": sys_.as_dict("parameter", traj.params),
-               "inputs": sys_.as_dict("input", traj.inputs),
-               "x0": sys_.as_dict("state", traj.x0), "final_state": traj.final_state_dict(),
-               "t_final": traj.t_final, "final_mode": traj.final_mode}
+        doc = {
+            "model": sys_.name,
+            "status": traj.status,
+            "state_names": sys_.state_names,
+            "t": traj.t,
+            "x": traj.x,
+            "mode": traj.mode,
+            "events": [e.as_dict() for e in traj.events],
+            "params": sys_.as_dict("parameter", traj.params),
+            "inputs": sys_.as_dict("input", traj.inputs),
+            "x0": sys_.as_dict("state", traj.x0),
+            "final_state": traj.final_state_dict(),
+            "t_final": traj.t_final,
+            "final_mode": traj.final_mode,
+        }
         path.write_text(json.dumps(jsonable(doc), allow_nan=False))
     else:
         ev = traj.events
         np.savez_compressed(
-            path, model=np.array(sys_.name), status=np.array(traj.status), t=traj.t, x=traj.x,
-            mode=np.array(traj.mode, dtype=str), state_names=np.array(sys_.state_names, str),
-            parameter_names=np.array(sys_.parameter_names, dtype=str), params=traj.params,
-            input_names=np.array(sys_.input_names, dtype=str), inputs=traj.inputs,
-            x0=traj.x0, final_state=traj.final_state, t_final=np.array(traj.t_final),
+            path,
+            model=np.array(sys_.name),
+            status=np.array(traj.status),
+            t=traj.t,
+            x=traj.x,
+            mode=np.array(traj.mode, dtype=str),
+            state_names=np.array(sys_.state_names, str),
+            parameter_names=np.array(sys_.parameter_names, dtype=str),
+            params=traj.params,
+            input_names=np.array(sys_.input_names, dtype=str),
+            inputs=traj.inputs,
+            x0=traj.x0,
+            final_state=traj.final_state,
+            t_final=np.array(traj.t_final),
             final_mode=np.array(traj.final_mode),
             event_names=np.array([e.name for e in ev], dtype=str),
             event_times=np.array([e.time for e in ev], dtype=float),
             event_sources=np.array([e.source for e in ev], dtype=str),
-            event_targets=np.array([e.target or "" for e in ev], dtype=str))
+            event_targets=np.array([e.target or "" for e in ev], dtype=str),
+        )
     return path
 
 
@@ -417,13 +504,19 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     common = _Parser(add_help=False)
-    common.add_argument("--json", action="store_true",
-                        help="print one JSON object on stdout instead of text")
+    common.add_argument(
+        "--json", action="store_true", help="print one JSON object on stdout instead of text"
+    )
     model_opts = _Parser(add_help=False)
-    model_opts.add_argument("--option", action="append", metavar="KEY=VALUE",
-                            help="build option of the model, e.g. ground=rigid (repeatable)")
-    parser = _Parser(prog=PROG, description="Elastic legged robots: hybrid models, "
-                     "simulation and the model zoo.")
+    model_opts.add_argument(
+        "--option",
+        action="append",
+        metavar="KEY=VALUE",
+        help="build option of the model, e.g. ground=rigid (repeatable)",
+    )
+    parser = _Parser(
+        prog=PROG, description="Elastic legged robots: hybrid models, simulation and the model zoo."
+    )
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
@@ -432,37 +525,56 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("model", help="inspect one model (model show NAME)")
     msub = p.add_subparsers(dest="model_command", metavar="SUBCOMMAND", parser_class=_Parser)
     msub.required = True
-    p = msub.add_parser("show", parents=[common, model_opts],
-                        help="parameters, states, modes, events, outputs, references")
+    p = msub.add_parser(
+        "show",
+        parents=[common, model_opts],
+        help="parameters, states, modes, events, outputs, references",
+    )
     p.add_argument("name", help="zoo model name (see 'eigengait models')")
     p.set_defaults(func=cmd_model_show)
     p = sub.add_parser("simulate", parents=[common, model_opts], help="simulate a zoo model")
     p.add_argument("name", help="zoo model name")
     p.add_argument("--set", action="append", metavar="P=V,...", help="parameter values")
-    p.add_argument("--init", action="append", metavar="S=V,...",
-                   help="initial state values (unset states take the model defaults)")
+    p.add_argument(
+        "--init",
+        action="append",
+        metavar="S=V,...",
+        help="initial state values (unset states take the model defaults)",
+    )
     p.add_argument("--input", action="append", metavar="U=V,...", help="input values")
     p.add_argument("--mode", help="starting mode (default: the model's initial mode)")
     stop = p.add_mutually_exclusive_group(required=True)
     stop.add_argument("--until", metavar="EVENT", help="stop at the first occurrence of EVENT")
     stop.add_argument("--t-final", type=float, metavar="T", help="stop at time T [s]")
-    p.add_argument("--t-max", type=float, metavar="T",
-                   help="time limit for --until [s] (default 100)")
-    p.add_argument("--method", choices=("erk", "rosenbrock"), default="erk",
-                   help="integrator (rosenbrock for stiff compliant contacts)")
+    p.add_argument(
+        "--t-max", type=float, metavar="T", help="time limit for --until [s] (default 100)"
+    )
+    p.add_argument(
+        "--method",
+        choices=("erk", "rosenbrock"),
+        default="erk",
+        help="integrator (rosenbrock for stiff compliant contacts)",
+    )
     p.add_argument("--rtol", type=float, help="relative tolerance (default 1e-10)")
     p.add_argument("--atol", type=float, help="absolute tolerance (default 1e-10)")
-    p.add_argument("--sensitivities", action="store_true",
-                   help="also report exact derivatives of the end point")
+    p.add_argument(
+        "--sensitivities",
+        action="store_true",
+        help="also report exact derivatives of the end point",
+    )
     p.add_argument("--out", metavar="FILE", help="write the samples to FILE (.json or .npz)")
     p.add_argument("--plot", metavar="PNG", help="write a figure of states vs time")
     p.add_argument("--animate", metavar="GIF", help="write a GIF animation")
     p.set_defaults(func=cmd_simulate)
-    p = sub.add_parser("demo", parents=[common], help="run the flagship simulations and "
-                       "write figures, animations and an HTML index")
+    p = sub.add_parser(
+        "demo",
+        parents=[common],
+        help="run the flagship simulations and write figures, animations and an HTML index",
+    )
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    p.add_argument("--quick", action="store_true",
-                   help="one short run of each flagship model (for tests)")
+    p.add_argument(
+        "--quick", action="store_true", help="one short run of each flagship model (for tests)"
+    )
     p.add_argument("--models", metavar="A,B", help="only these zoo models")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_demo)
@@ -515,8 +627,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         extra = {"status": err.status}
         if partial is not None:
             with contextlib.suppress(Exception):
-                extra["partial"] = (partial.to_dict() if hasattr(partial, "to_dict")
-                                    else trajectory_summary(partial))
+                extra["partial"] = (
+                    partial.to_dict()
+                    if hasattr(partial, "to_dict")
+                    else trajectory_summary(partial)
+                )
         return _fail(str(err), EXIT_SIMULATION, as_json, **extra)
     except ModelLoadError as err:
         return _fail(str(err), EXIT_MODEL, as_json)
@@ -529,8 +644,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         traceback.print_exc(file=buf)
         last = buf.getvalue().strip().splitlines()
         where = last[-3].strip() if len(last) >= 3 else ""
-        return _fail(f"internal error: {type(err).__name__}: {err} ({where})", EXIT_INTERNAL,
-                     as_json)
+        return _fail(
+            f"internal error: {type(err).__name__}: {err} ({where})", EXIT_INTERNAL, as_json
+        )
     try:
         if as_json:
             sys.stdout.write(json.dumps(jsonable(payload), allow_nan=False) + "\n")

@@ -46,11 +46,12 @@ def _configs(texts: list[str] | None) -> list[dict[str, float]]:
 
     out = []
     for text in texts or ():
-        out += [parse_assignments([part], "--configs") for part in text.split(";")
-                if part.strip()]
+        out += [parse_assignments([part], "--configs") for part in text.split(";") if part.strip()]
     if not out:
-        raise UsageError("--configs: give at least one configuration, e.g. "
-                         "--configs 'q1=-0.4,q2=0.4;q1=-0.6,q2=0.6'")
+        raise UsageError(
+            "--configs: give at least one configuration, e.g. "
+            "--configs 'q1=-0.4,q2=0.4;q1=-0.6,q2=0.6'"
+        )
     return out
 
 
@@ -66,11 +67,14 @@ def _bounds(texts: list[str] | None) -> dict[str, tuple[float | None, float | No
             if not sep or not colon or not name.strip():
                 raise UsageError(f"--bounds: expected name=lower:upper, got {item!r}")
             try:
-                out[name.strip()] = (float(lo) if lo.strip() else None,
-                                     float(hi) if hi.strip() else None)
+                out[name.strip()] = (
+                    float(lo) if lo.strip() else None,
+                    float(hi) if hi.strip() else None,
+                )
             except ValueError:
-                raise UsageError(f"--bounds: bounds of {name!r} must be numbers, got "
-                                 f"{rng!r}") from None
+                raise UsageError(
+                    f"--bounds: bounds of {name!r} must be numbers, got {rng!r}"
+                ) from None
     return out
 
 
@@ -111,38 +115,63 @@ def cmd_modes(args: argparse.Namespace) -> tuple[dict, str]:
     _check_plot(args.plot)
     system, opts, params, inputs, state = _model(args)
     at = parse_assignments(args.at, "--at")
-    options = ModeOptions(normalize=args.normalize, with_gravity=args.gravity,
-                          stiffness=args.stiffness)
+    options = ModeOptions(
+        normalize=args.normalize, with_gravity=args.gravity, stiffness=args.stiffness
+    )
     target = _vector(args.target, "--target")
     coords = _coords(args)
-    res = linear_modes(system, at, params=params, inputs=inputs, state=state, target=target,
-                       options=options, **coords)
+    res = linear_modes(
+        system,
+        at,
+        params=params,
+        inputs=inputs,
+        state=state,
+        target=target,
+        options=options,
+        **coords,
+    )
     payload = res.to_dict()
     payload["build_options"] = opts
     payload["modes"] = [
-        {"index": i, "eigenvalue": res.eigenvalues[i], "omega": res.omega[i],
-         "frequency_hz": res.frequency_hz[i],
-         "vector": dict(zip(res.component_names, res.eigenvectors[:, i], strict=True))}
-        for i in range(res.n)]
+        {
+            "index": i,
+            "eigenvalue": res.eigenvalues[i],
+            "omega": res.omega[i],
+            "frequency_hz": res.frequency_hz[i],
+            "vector": dict(zip(res.component_names, res.eigenvectors[:, i], strict=True)),
+        }
+        for i in range(res.n)
+    ]
     files = {}
     if args.plot:
         names = list(system.mechanics.q[i].name() for i in range(system.mechanics.nq))[-2:]
-        center = {**{n: system.default_state[system.state_names.index(n)] for n in names},
-                  **{k: v for k, v in at.items() if k in names}}
-        axes = {n: np.linspace(center[n] - args.plot_range, center[n] + args.plot_range,
-                               args.plot_points) for n in names}
-        field = mode_field(system, axes, at, params=params, inputs=inputs, state=state,
-                           options=options, **coords)
+        center = {
+            **{n: system.default_state[system.state_names.index(n)] for n in names},
+            **{k: v for k, v in at.items() if k in names},
+        }
+        axes = {
+            n: np.linspace(
+                center[n] - args.plot_range, center[n] + args.plot_range, args.plot_points
+            )
+            for n in names
+        }
+        field = mode_field(
+            system, axes, at, params=params, inputs=inputs, state=state, options=options, **coords
+        )
         field.plot(args.plot)
         files["plot"] = str(args.plot)
     payload["files"] = files
-    lines = [f"{res.model}: linear modes in {res.coordinates} coordinates at "
-             + ", ".join(f"{k}={v:.6g}" for k, v in res.configuration.items())]
+    lines = [
+        f"{res.model}: linear modes in {res.coordinates} coordinates at "
+        + ", ".join(f"{k}={v:.6g}" for k, v in res.configuration.items())
+    ]
     for m in payload["modes"]:
         mark = "  (selected)" if m["index"] == res.selected else ""
         vec = ", ".join(f"{k}={v:+.6f}" for k, v in m["vector"].items())
-        lines.append(f"  mode {m['index'] + 1}: lambda = {m['eigenvalue']:.8g} 1/s^2, "
-                     f"f = {m['frequency_hz']:.6g} Hz, w = ({vec}){mark}")
+        lines.append(
+            f"  mode {m['index'] + 1}: lambda = {m['eigenvalue']:.8g} 1/s^2, "
+            f"f = {m['frequency_hz']:.6g} Hz, w = ({vec}){mark}"
+        )
     lines += [f"wrote {k}: {v}" for k, v in files.items()]
     return payload, "\n".join(lines)
 
@@ -156,10 +185,21 @@ def cmd_match_mode(args: argparse.Namespace) -> tuple[dict, str]:
     target = _vector(args.target, "--target")
     start = parse_assignments(args.start, "--start")
     desired = parse_assignments(args.desired, "--desired") if args.desired else None
-    res = match_mode(system, target, start, desired=desired, params=params, inputs=inputs,
-                     state=state, gamma=args.gamma, tol=args.tol, max_iter=args.max_iter,
-                     max_step=args.max_step, options=ModeOptions(with_gravity=args.gravity),
-                     **_coords(args))
+    res = match_mode(
+        system,
+        target,
+        start,
+        desired=desired,
+        params=params,
+        inputs=inputs,
+        state=state,
+        gamma=args.gamma,
+        tol=args.tol,
+        max_iter=args.max_iter,
+        max_step=args.max_step,
+        options=ModeOptions(with_gravity=args.gravity),
+        **_coords(args),
+    )
     payload = res.to_dict()
     payload["build_options"] = opts
     files = {}
@@ -168,11 +208,14 @@ def cmd_match_mode(args: argparse.Namespace) -> tuple[dict, str]:
         files["plot"] = str(args.plot)
     payload["files"] = files
     best = ", ".join(f"{k}={v:.8g}" for k, v in res.best.items())
-    text = [f"{res.model}: modal matching ({res.form}, {res.coordinates}) {res.status} in "
-            f"{res.iterations} iterations, residual |w - w_des| = {res.residual:.3g}",
-            f"  configuration: {best}",
-            "  mode: (" + ", ".join(f"{k}={v:+.8f}" for k, v in
-                                    zip(res.component_names, res.mode, strict=True)) + ")"]
+    text = [
+        f"{res.model}: modal matching ({res.form}, {res.coordinates}) {res.status} in "
+        f"{res.iterations} iterations, residual |w - w_des| = {res.residual:.3g}",
+        f"  configuration: {best}",
+        "  mode: ("
+        + ", ".join(f"{k}={v:+.8f}" for k, v in zip(res.component_names, res.mode, strict=True))
+        + ")",
+    ]
     text += [f"wrote {k}: {v}" for k, v in files.items()]
     return payload, "\n".join(text)
 
@@ -193,10 +236,22 @@ def cmd_match_design(args: argparse.Namespace) -> tuple[dict, str]:
     coords = _coords(args)
     if coords["task"] is None and coords["stance"] is None:
         coords["task"] = "polar"
-    res = match_design(system, free, configs, desired=desired, start=start, params=params,
-                       inputs=inputs, state=state, bounds=_bounds(args.bounds),
-                       gamma=args.gamma, tol=args.tol, max_iter=args.max_iter,
-                       options=ModeOptions(with_gravity=args.gravity), **coords)
+    res = match_design(
+        system,
+        free,
+        configs,
+        desired=desired,
+        start=start,
+        params=params,
+        inputs=inputs,
+        state=state,
+        bounds=_bounds(args.bounds),
+        gamma=args.gamma,
+        tol=args.tol,
+        max_iter=args.max_iter,
+        options=ModeOptions(with_gravity=args.gravity),
+        **coords,
+    )
     payload = res.to_dict()
     payload["build_options"] = opts
     files = {}
@@ -204,11 +259,14 @@ def cmd_match_design(args: argparse.Namespace) -> tuple[dict, str]:
         res.plot(args.plot)
         files["plot"] = str(args.plot)
     payload["files"] = files
-    text = [f"{res.model}: modal dynamics matching ({res.coordinates}) {res.status} in "
-            f"{res.iterations} iterations, max eigenvector error {res.max_error:.3g} rad "
-            f"over {len(configs)} configurations"]
-    text += [f"  {k:<10} = {v:.10g}   (start {res.start[k]:.6g})"
-             for k, v in res.parameters.items()]
+    text = [
+        f"{res.model}: modal dynamics matching ({res.coordinates}) {res.status} in "
+        f"{res.iterations} iterations, max eigenvector error {res.max_error:.3g} rad "
+        f"over {len(configs)} configurations"
+    ]
+    text += [
+        f"  {k:<10} = {v:.10g}   (start {res.start[k]:.6g})" for k, v in res.parameters.items()
+    ]
     text += [f"wrote {k}: {v}" for k, v in files.items()]
     return payload, "\n".join(text)
 
@@ -217,23 +275,42 @@ def cmd_match_design(args: argparse.Namespace) -> tuple[dict, str]:
 def _common() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(add_help=False)
     p.add_argument("name", help="zoo model name (see 'eigengait models')")
-    p.add_argument("--json", action="store_true",
-                   help="print one JSON object on stdout instead of text")
-    p.add_argument("--option", action="append", metavar="KEY=VALUE",
-                   help="build option of the model, e.g. gravity=false (repeatable)")
+    p.add_argument(
+        "--json", action="store_true", help="print one JSON object on stdout instead of text"
+    )
+    p.add_argument(
+        "--option",
+        action="append",
+        metavar="KEY=VALUE",
+        help="build option of the model, e.g. gravity=false (repeatable)",
+    )
     p.add_argument("--set", action="append", metavar="P=V,...", help="parameter values")
-    p.add_argument("--input", action="append", metavar="U=V,...",
-                   help="input values (e.g. spring rest positions theta1, theta2)")
-    p.add_argument("--state", action="append", metavar="S=V,...",
-                   help="other state values (e.g. foot anchors)")
-    p.add_argument("--task-space", nargs="?", const="polar", default=None, metavar="MAP",
-                   help="eigenvectors in task coordinates MAP (default polar; or a point "
-                        "such as hip)")
-    p.add_argument("--stance", metavar="CONTACT[+CONTACT]",
-                   help="constrained stance pinning these points (artificial coordinates d "
-                        "for several contacts)")
-    p.add_argument("--gravity", action="store_true",
-                   help="add the gravity Hessian to the stiffness")
+    p.add_argument(
+        "--input",
+        action="append",
+        metavar="U=V,...",
+        help="input values (e.g. spring rest positions theta1, theta2)",
+    )
+    p.add_argument(
+        "--state", action="append", metavar="S=V,...", help="other state values (e.g. foot anchors)"
+    )
+    p.add_argument(
+        "--task-space",
+        nargs="?",
+        const="polar",
+        default=None,
+        metavar="MAP",
+        help="eigenvectors in task coordinates MAP (default polar; or a point such as hip)",
+    )
+    p.add_argument(
+        "--stance",
+        metavar="CONTACT[+CONTACT]",
+        help="constrained stance pinning these points (artificial coordinates d "
+        "for several contacts)",
+    )
+    p.add_argument(
+        "--gravity", action="store_true", help="add the gravity Hessian to the stiffness"
+    )
     p.add_argument("--plot", metavar="PNG", help="write a figure (.png, .svg, .pdf)")
     return p
 
@@ -242,48 +319,89 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``modes``, ``match-mode`` and ``match-design`` to ``subparsers`` (the
     subparsers action of ``eigengait.cli.main.build_parser``)."""
     common = _common()
-    p = subparsers.add_parser("modes", parents=[common],
-                              help="linear modes (eigenvalues, eigenvectors, frequencies)")
-    p.add_argument("--at", action="append", metavar="Q=V,...",
-                   help="configuration (unset coordinates: the model's default state)")
+    p = subparsers.add_parser(
+        "modes", parents=[common], help="linear modes (eigenvalues, eigenvectors, frequencies)"
+    )
+    p.add_argument(
+        "--at",
+        action="append",
+        metavar="Q=V,...",
+        help="configuration (unset coordinates: the model's default state)",
+    )
     p.add_argument("--target", metavar="A,B,...", help="select the mode closest to this")
-    p.add_argument("--normalize", choices=("unit", "mass"), default="unit",
-                   help="eigenvector normalisation (default unit length)")
-    p.add_argument("--stiffness", choices=("definite", "semidefinite", "any"),
-                   default="definite", help="required definiteness of K")
-    p.add_argument("--plot-range", type=float, default=0.4, metavar="R",
-                   help="--plot: half width of the grid around --at [rad or m]")
-    p.add_argument("--plot-points", type=int, default=21, metavar="N",
-                   help="--plot: grid points per axis")
+    p.add_argument(
+        "--normalize",
+        choices=("unit", "mass"),
+        default="unit",
+        help="eigenvector normalisation (default unit length)",
+    )
+    p.add_argument(
+        "--stiffness",
+        choices=("definite", "semidefinite", "any"),
+        default="definite",
+        help="required definiteness of K",
+    )
+    p.add_argument(
+        "--plot-range",
+        type=float,
+        default=0.4,
+        metavar="R",
+        help="--plot: half width of the grid around --at [rad or m]",
+    )
+    p.add_argument(
+        "--plot-points", type=int, default=21, metavar="N", help="--plot: grid points per axis"
+    )
     p.set_defaults(func=cmd_modes)
 
     iterate = argparse.ArgumentParser(add_help=False)
     iterate.add_argument("--gamma", type=float, default=1.0, help="step factor")
     iterate.add_argument("--max-iter", type=int, default=50, help="iteration limit")
 
-    p = subparsers.add_parser("match-mode", parents=[common, iterate],
-                              help="modal matching: a configuration whose mode points along "
-                                   "--target (eq. 17/18 of the modal matching paper)")
+    p = subparsers.add_parser(
+        "match-mode",
+        parents=[common, iterate],
+        help="modal matching: a configuration whose mode points along "
+        "--target (eq. 17/18 of the modal matching paper)",
+    )
     p.add_argument("--target", required=True, metavar="A,B,...", help="desired mode")
     p.add_argument("--start", action="append", metavar="Q=V,...", help="start configuration")
-    p.add_argument("--desired", action="append", metavar="Q=V,...",
-                   help="configuration kept in the nullspace (default: the start)")
+    p.add_argument(
+        "--desired",
+        action="append",
+        metavar="Q=V,...",
+        help="configuration kept in the nullspace (default: the start)",
+    )
     p.add_argument("--tol", type=float, default=1e-12, help="tolerance on |w - w_des|")
     p.add_argument("--max-step", type=float, default=0.25, help="largest step entry")
     p.set_defaults(func=cmd_match_mode)
 
-    p = subparsers.add_parser("match-design", parents=[common, iterate],
-                              help="modal dynamics matching: design parameters whose task "
-                                   "eigenvectors match the desired ones (Problem 1)")
+    p = subparsers.add_parser(
+        "match-design",
+        parents=[common, iterate],
+        help="modal dynamics matching: design parameters whose task "
+        "eigenvectors match the desired ones (Problem 1)",
+    )
     p.add_argument("--free", required=True, metavar="P1,P2", help="free design parameters")
-    p.add_argument("--configs", action="append", metavar="Q=V,..;Q=V,..",
-                   help="the configuration set, ';' between configurations (repeatable)")
-    p.add_argument("--start", action="append", metavar="P=V,...",
-                   help="start values of the free parameters")
-    p.add_argument("--bounds", action="append", metavar="P=LO:HI,...",
-                   help="parameter bounds (either side may be empty)")
-    p.add_argument("--desired", metavar="A,B;C,D",
-                   help="desired eigenvectors, ';' between columns (default: the unit "
-                        "vectors of the task coordinates)")
+    p.add_argument(
+        "--configs",
+        action="append",
+        metavar="Q=V,..;Q=V,..",
+        help="the configuration set, ';' between configurations (repeatable)",
+    )
+    p.add_argument(
+        "--start", action="append", metavar="P=V,...", help="start values of the free parameters"
+    )
+    p.add_argument(
+        "--bounds",
+        action="append",
+        metavar="P=LO:HI,...",
+        help="parameter bounds (either side may be empty)",
+    )
+    p.add_argument(
+        "--desired",
+        metavar="A,B;C,D",
+        help="desired eigenvectors, ';' between columns (default: the unit "
+        "vectors of the task coordinates)",
+    )
     p.add_argument("--tol", type=float, default=1e-12, help="tolerance on the largest angle")
     p.set_defaults(func=cmd_match_design)

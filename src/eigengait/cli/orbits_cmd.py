@@ -35,33 +35,52 @@ _DATA_EXT = (".json", ".npz")
 def register(subparsers) -> None:
     """Add ``orbit``, ``gait-family``, ``stability-map`` and ``basin`` to ``subparsers``
     (the action returned by ``ArgumentParser.add_subparsers``)."""
-    p = subparsers.add_parser("orbit", help="periodic gait: fixed point of a return map, "
-                              "multipliers, stability")
+    p = subparsers.add_parser(
+        "orbit", help="periodic gait: fixed point of a return map, multipliers, stability"
+    )
     _common(p)
-    p.add_argument("--fd", action="store_true",
-                   help="also report the finite-difference Jacobian and its deviation")
+    p.add_argument(
+        "--fd",
+        action="store_true",
+        help="also report the finite-difference Jacobian and its deviation",
+    )
     p.add_argument("--plot", metavar="PNG", help="write the multipliers in the complex plane")
     p.set_defaults(func=cmd_orbit)
     p = subparsers.add_parser("gait-family", help="continue a periodic gait in a parameter")
     _common(p)
     p.add_argument("--param", required=True, help="model parameter or a --fix/--hold key")
     p.add_argument("--range", required=True, metavar="A:B", help="parameter interval")
-    p.add_argument("--n", type=int, default=100, help="largest number of points per "
-                   "direction (default 100)")
-    p.add_argument("--direction", choices=("up", "down", "both"), default="both",
-                   help="continue towards larger values, smaller, or both (default)")
-    p.add_argument("--step", type=float, default=0.01, help="first arclength step "
-                   "(scaled variables, default 0.01)")
+    p.add_argument(
+        "--n", type=int, default=100, help="largest number of points per direction (default 100)"
+    )
+    p.add_argument(
+        "--direction",
+        choices=("up", "down", "both"),
+        default="both",
+        help="continue towards larger values, smaller, or both (default)",
+    )
+    p.add_argument(
+        "--step",
+        type=float,
+        default=0.01,
+        help="first arclength step (scaled variables, default 0.01)",
+    )
     p.add_argument("--out", metavar="FILE", help="write the family (.json or .npz)")
     p.add_argument("--plot", metavar="PNG", help="write the family figure")
     p.set_defaults(func=cmd_gait_family)
-    p = subparsers.add_parser("stability-map", help="fixed points and stability over a "
-                              "two-parameter grid (one batch)")
+    p = subparsers.add_parser(
+        "stability-map", help="fixed points and stability over a two-parameter grid (one batch)"
+    )
     _common(p)
     p.add_argument("--x", required=True, metavar="P=A:B:N", help="first axis")
     p.add_argument("--y", required=True, metavar="Q=A:B:N", help="second axis")
-    p.add_argument("--forward", type=int, default=0, metavar="N",
-                   help="check every fixed point by N forward returns")
+    p.add_argument(
+        "--forward",
+        type=int,
+        default=0,
+        metavar="N",
+        help="check every fixed point by N forward returns",
+    )
     p.add_argument("--compile", action="store_true", help="compile the map to C (cached)")
     p.add_argument("--out", metavar="FILE", help="write the dataset (.json or .npz)")
     p.add_argument("--plot", metavar="PNG", help="write the figure")
@@ -71,8 +90,12 @@ def register(subparsers) -> None:
     p.add_argument("--x", required=True, metavar="S=A:B:N", help="first reduced coordinate")
     p.add_argument("--y", required=True, metavar="S=A:B:N", help="second reduced coordinate")
     p.add_argument("--returns", type=int, default=50, help="returns per start (default 50)")
-    p.add_argument("--converge-tol", type=float, default=1e-6,
-                   help="distance (scaled) at which a start counts as converged")
+    p.add_argument(
+        "--converge-tol",
+        type=float,
+        default=1e-6,
+        help="distance (scaled) at which a start counts as converged",
+    )
     p.add_argument("--compile", action="store_true", help="compile the map to C (cached)")
     p.add_argument("--out", metavar="FILE", help="write the samples (.json or .npz)")
     p.add_argument("--plot", metavar="PNG", help="write the basin figure")
@@ -81,29 +104,60 @@ def register(subparsers) -> None:
 
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("name", help="zoo model name (see 'eigengait models')")
-    p.add_argument("--json", action="store_true",
-                   help="print one JSON object on stdout instead of text")
-    p.add_argument("--option", action="append", metavar="KEY=VALUE",
-                   help="build option of the model (repeatable)")
-    p.add_argument("--section", required=True, metavar="EVENT",
-                   help="Poincare section: an event of the model (apex, touchdown, ...)")
+    p.add_argument(
+        "--json", action="store_true", help="print one JSON object on stdout instead of text"
+    )
+    p.add_argument(
+        "--option",
+        action="append",
+        metavar="KEY=VALUE",
+        help="build option of the model (repeatable)",
+    )
+    p.add_argument(
+        "--section",
+        required=True,
+        metavar="EVENT",
+        help="Poincare section: an event of the model (apex, touchdown, ...)",
+    )
     p.add_argument("--mode", help="start mode if the event enters several modes")
     p.add_argument("--set", action="append", metavar="P=V,...", help="parameter values")
-    p.add_argument("--guess", "--init", action="append", dest="guess", metavar="S=V,...",
-                   help="state on (or near) the section to start from")
-    p.add_argument("--coordinates", metavar="A,B", help="reduced coordinates (default: "
-                   "inferred)")
-    p.add_argument("--fix", action="append", metavar="Q=V,...",
-                   help="extra conditions on states/outputs at the section (energy=...)")
-    p.add_argument("--hold", metavar="Q,...", help="fix these states/outputs at their value "
-                   "at the guess (e.g. energy for a conservative runner)")
+    p.add_argument(
+        "--guess",
+        "--init",
+        action="append",
+        dest="guess",
+        metavar="S=V,...",
+        help="state on (or near) the section to start from",
+    )
+    p.add_argument("--coordinates", metavar="A,B", help="reduced coordinates (default: inferred)")
+    p.add_argument(
+        "--fix",
+        action="append",
+        metavar="Q=V,...",
+        help="extra conditions on states/outputs at the section (energy=...)",
+    )
+    p.add_argument(
+        "--hold",
+        metavar="Q,...",
+        help="fix these states/outputs at their value "
+        "at the guess (e.g. energy for a conservative runner)",
+    )
     p.add_argument("--free", metavar="P,...", help="parameters solved for as unknowns")
     p.add_argument("--steps", type=int, default=1, help="section crossings per map")
-    p.add_argument("--step-set", action="append", metavar="P=V,...",
-                   help="parameter overrides of one step (give one per step)")
+    p.add_argument(
+        "--step-set",
+        action="append",
+        metavar="P=V,...",
+        help="parameter overrides of one step (give one per step)",
+    )
     p.add_argument("--t-max", type=float, default=20.0, help="time limit per step [s]")
-    p.add_argument("--tol", dest="newton_tol", type=float, default=1e-10,
-                   help="Newton tolerance (default 1e-10)")
+    p.add_argument(
+        "--tol",
+        dest="newton_tol",
+        type=float,
+        default=1e-10,
+        help="Newton tolerance (default 1e-10)",
+    )
 
 
 # -- setup shared by the commands -----------------------------------------------------------
@@ -132,8 +186,7 @@ def _setup_map(args, *, compile: bool = False):
     step_params = None
     if args.step_set:
         if len(args.step_set) != steps:
-            raise UsageError(f"--step-set: give one per step ({steps}), got "
-                             f"{len(args.step_set)}")
+            raise UsageError(f"--step-set: give one per step ({steps}), got {len(args.step_set)}")
         step_params = [parse_assignments([t], "--step-set") for t in args.step_set]
     if not (math.isfinite(args.t_max) and args.t_max > 0):
         raise UsageError(f"--t-max must be a positive number, got {args.t_max}")
@@ -145,9 +198,18 @@ def _setup_map(args, *, compile: bool = False):
     free = _names(args.free)
     check_names("parameter", "--free", dict.fromkeys(free, 0.0), system.parameter_names)
     coords = _names(args.coordinates) or None
-    pmap = PoincareMap(system, args.section, guess=guess, coordinates=coords, params=params,
-                       mode=args.mode, steps=steps, step_params=step_params,
-                       t_max=args.t_max, compile=compile)
+    pmap = PoincareMap(
+        system,
+        args.section,
+        guess=guess,
+        coordinates=coords,
+        params=params,
+        mode=args.mode,
+        steps=steps,
+        step_params=step_params,
+        t_max=args.t_max,
+        compile=compile,
+    )
     hold = _names(args.hold)
     if hold:
         held = FixConditions(pmap, dict.fromkeys(hold, 0.0))
@@ -191,8 +253,9 @@ def _axis(flag: str, text: str, *, need_n: bool = True):
         a, b = float(parts[0]), float(parts[1])
         n = int(parts[2]) if need_n else 0
     except ValueError:
-        raise UsageError(f"{flag}: A and B must be numbers and N an integer, got "
-                         f"{text!r}") from None
+        raise UsageError(
+            f"{flag}: A and B must be numbers and N an integer, got {text!r}"
+        ) from None
     if not (math.isfinite(a) and math.isfinite(b)) or a == b:
         raise UsageError(f"{flag}: A and B must be finite and different, got {text!r}")
     if need_n and n < 1:
@@ -206,23 +269,37 @@ def cmd_orbit(args: argparse.Namespace) -> tuple[dict, str]:
 
     _check_file("--plot", args.plot, (".png", ".svg", ".pdf"))
     system, pmap, fix, free = _setup_map(args)
-    fp = find_fixed_point(pmap, params=None, free=free, fix=fix,
-                          options=_newton_options(args))
+    fp = find_fixed_point(pmap, params=None, free=free, fix=fix, options=_newton_options(args))
     fl = floquet_multipliers(pmap, fp)
     payload = {
-        "model": system.name, "section": pmap.event, "start_mode": pmap.mode,
-        "steps": pmap.steps, "coordinates": list(pmap.coordinates),
+        "model": system.name,
+        "section": pmap.event,
+        "start_mode": pmap.mode,
+        "steps": pmap.steps,
+        "coordinates": list(pmap.coordinates),
         "dropped": pmap.dropped,
         "fixed_point": dict(zip(pmap.coordinates, map(float, fp.z), strict=True)),
-        "state": fp.state_dict(), "free_params": fp.free, "fix": fix,
-        "period": fp.period, "events": list(fp.events),
-        "multipliers": _pairs(fl.nontrivial), "all_multipliers": _pairs(fl.multipliers),
-        "trivial_multipliers": [{"value": _pairs([t.value])[0], "reason": t.reason}
-                                for t in (*fl.trivial, *fl.dropped)],
-        "spectral_radius": fl.spectral_radius, "stable": fl.stable,
-        "classification": fl.classification, "instability": fl.instability,
-        "jacobian": fp.jacobian, "residual": fp.residual, "iterations": fp.iterations,
-        "newton_status": fp.status, "params": fp.params_dict(), "files": {}}
+        "state": fp.state_dict(),
+        "free_params": fp.free,
+        "fix": fix,
+        "period": fp.period,
+        "events": list(fp.events),
+        "multipliers": _pairs(fl.nontrivial),
+        "all_multipliers": _pairs(fl.multipliers),
+        "trivial_multipliers": [
+            {"value": _pairs([t.value])[0], "reason": t.reason} for t in (*fl.trivial, *fl.dropped)
+        ],
+        "spectral_radius": fl.spectral_radius,
+        "stable": fl.stable,
+        "classification": fl.classification,
+        "instability": fl.instability,
+        "jacobian": fp.jacobian,
+        "residual": fp.residual,
+        "iterations": fp.iterations,
+        "newton_status": fp.status,
+        "params": fp.params_dict(),
+        "files": {},
+    }
     if args.fd:
         fd = pmap.jacobian_fd(fp.z, fp.params)
         payload["jacobian_fd"] = fd.A
@@ -232,13 +309,14 @@ def cmd_orbit(args: argparse.Namespace) -> tuple[dict, str]:
 
         plot_multipliers(fl, args.plot, title=f"{system.name}: {fl.classification}")
         payload["files"]["plot"] = str(args.plot)
-    lines = [f"{system.name}: fixed point on section {pmap.event!r} ({fp.message})",
-             *(f"  {k:<12} = {v:.10g}" for k, v in payload["fixed_point"].items()),
-             f"period = {fp.period:.8g} s, events: {', '.join(fp.events)}",
-             "multipliers (non-trivial): " + ", ".join(f"{m:.6g}" for m in fl.nontrivial),
-             *(f"  trivial {t.value:.3g}: {t.reason}" for t in (*fl.trivial, *fl.dropped)),
-             f"verdict: {fl.classification}" + (f" ({fl.instability})" if fl.instability
-                                                 else "")]
+    lines = [
+        f"{system.name}: fixed point on section {pmap.event!r} ({fp.message})",
+        *(f"  {k:<12} = {v:.10g}" for k, v in payload["fixed_point"].items()),
+        f"period = {fp.period:.8g} s, events: {', '.join(fp.events)}",
+        "multipliers (non-trivial): " + ", ".join(f"{m:.6g}" for m in fl.nontrivial),
+        *(f"  trivial {t.value:.3g}: {t.reason}" for t in (*fl.trivial, *fl.dropped)),
+        f"verdict: {fl.classification}" + (f" ({fl.instability})" if fl.instability else ""),
+    ]
     lines += [f"wrote {k}: {v}" for k, v in payload["files"].items()]
     return payload, "\n".join(lines)
 
@@ -255,14 +333,23 @@ def cmd_gait_family(args: argparse.Namespace) -> tuple[dict, str]:
         raise UsageError(f"--n must be >= 2, got {args.n}")
     system, pmap, fix, free = _setup_map(args)
     start = find_fixed_point(pmap, free=free, fix=fix, options=_newton_options(args))
-    opts = ContinuationOptions(step=args.step, max_points=args.n,
-                               max_step=max(0.1, args.step))
+    opts = ContinuationOptions(step=args.step, max_points=args.n, max_step=max(0.1, args.step))
     dirs = {"up": (1,), "down": (-1,), "both": (1, -1)}[args.direction]
-    fams = [continue_gait_family(pmap, start, args.param, (lo, hi), fix=fix, free=free,
-                                 direction=d, options=opts) for d in dirs]
-    payload = {"model": system.name, "section": pmap.event, "parameter": args.param,
-               "range": [lo, hi], "start": start.as_dict()["fixed_point"],
-               "branches": [f.as_dict() for f in fams], "files": {}}
+    fams = [
+        continue_gait_family(
+            pmap, start, args.param, (lo, hi), fix=fix, free=free, direction=d, options=opts
+        )
+        for d in dirs
+    ]
+    payload = {
+        "model": system.name,
+        "section": pmap.event,
+        "parameter": args.param,
+        "range": [lo, hi],
+        "start": start.as_dict()["fixed_point"],
+        "branches": [f.as_dict() for f in fams],
+        "files": {},
+    }
     if args.out:
         fam = fams[0] if len(fams) == 1 else join_families(fams[1], fams[0])
         payload["files"]["out"] = str(fam.save(args.out))
@@ -273,8 +360,10 @@ def cmd_gait_family(args: argparse.Namespace) -> tuple[dict, str]:
         payload["files"]["plot"] = str(args.plot)
     lines = [f"{system.name}: gait family in {args.param} on [{lo:g}, {hi:g}]"]
     for d, f in zip(dirs, fams, strict=True):
-        lines.append(f"  {'up' if d > 0 else 'down'}: {len(f.values)} points, {f.status} "
-                     f"({f.message}); stable at {int(f.stable.sum())}")
+        lines.append(
+            f"  {'up' if d > 0 else 'down'}: {len(f.values)} points, {f.status} "
+            f"({f.message}); stable at {int(f.stable.sum())}"
+        )
         lines += [f"    {b.kind} at {args.param} = {b.parameter:.6g}" for b in f.bifurcations]
     lines += [f"wrote {k}: {v}" for k, v in payload["files"].items()]
     return payload, "\n".join(lines)
@@ -290,20 +379,35 @@ def cmd_stability_map(args: argparse.Namespace) -> tuple[dict, str]:
     if free:
         from eigengait.cli.main import UsageError
 
-        raise UsageError("--free is not supported by stability-map (each grid point fixes "
-                         "its parameters)")
+        raise UsageError(
+            "--free is not supported by stability-map (each grid point fixes its parameters)"
+        )
     guess = None
     try:  # start every grid point from the fixed point at the base parameters if it exists
         guess = find_fixed_point(pmap, fix=fix, options=_newton_options(args), throw=False)
         guess = guess if guess.converged else None
     except Exception:  # the guess itself may fall; the grid still runs
         guess = None
-    smap = stability_map(pmap, xa, ya, guess=guess, fix=fix,
-                         options=_newton_options(args), forward_steps=args.forward)
-    payload = {"model": system.name, "section": pmap.event, **smap.summary(),
-               "x_values": smap.x_values, "y_values": smap.y_values,
-               "stable": smap.stable, "status": smap.status,
-               "spectral_radius": smap.spectral_radius, "files": {}}
+    smap = stability_map(
+        pmap,
+        xa,
+        ya,
+        guess=guess,
+        fix=fix,
+        options=_newton_options(args),
+        forward_steps=args.forward,
+    )
+    payload = {
+        "model": system.name,
+        "section": pmap.event,
+        **smap.summary(),
+        "x_values": smap.x_values,
+        "y_values": smap.y_values,
+        "stable": smap.stable,
+        "status": smap.status,
+        "spectral_radius": smap.spectral_radius,
+        "files": {},
+    }
     if args.out:
         payload["files"]["out"] = str(smap.save(args.out))
     if args.plot:
@@ -312,12 +416,16 @@ def cmd_stability_map(args: argparse.Namespace) -> tuple[dict, str]:
         plot_stability_map(smap, args.plot)
         payload["files"]["plot"] = str(args.plot)
     s = smap.summary()
-    lines = [f"{system.name}: stability map {s['x']} x {s['y']} ({s['shape'][1]} x "
-             f"{s['shape'][0]}): {s['found']} fixed points, {s['stable']} stable",
-             f"work: {s['stats']}"]
+    lines = [
+        f"{system.name}: stability map {s['x']} x {s['y']} ({s['shape'][1]} x "
+        f"{s['shape'][0]}): {s['found']} fixed points, {s['stable']} stable",
+        f"work: {s['stats']}",
+    ]
     if args.forward:
-        lines.append(f"forward check ({args.forward} returns) agrees at "
-                     f"{s['agreement']:.4f} of the fixed points")
+        lines.append(
+            f"forward check ({args.forward} returns) agrees at "
+            f"{s['agreement']:.4f} of the fixed points"
+        )
     lines += [f"wrote {k}: {v}" for k, v in payload["files"].items()]
     return payload, "\n".join(lines)
 
@@ -330,10 +438,16 @@ def cmd_basin(args: argparse.Namespace) -> tuple[dict, str]:
     xa, ya = _axis("--x", args.x), _axis("--y", args.y)
     system, pmap, fix, free = _setup_map(args, compile=args.compile)
     fp = find_fixed_point(pmap, free=free, fix=fix, options=_newton_options(args))
-    basin = basin_of_attraction(pmap, fp, dict([xa, ya]), n_steps=args.returns,
-                                tol=args.converge_tol)
-    payload = {"model": system.name, "section": pmap.event,
-               "fixed_point": fp.as_dict()["fixed_point"], **basin.summary(), "files": {}}
+    basin = basin_of_attraction(
+        pmap, fp, dict([xa, ya]), n_steps=args.returns, tol=args.converge_tol
+    )
+    payload = {
+        "model": system.name,
+        "section": pmap.event,
+        "fixed_point": fp.as_dict()["fixed_point"],
+        **basin.summary(),
+        "files": {},
+    }
     if args.out:
         payload["files"]["out"] = str(basin.save(args.out))
     if args.plot:
@@ -342,8 +456,10 @@ def cmd_basin(args: argparse.Namespace) -> tuple[dict, str]:
         plot_basin(basin, args.plot)
         payload["files"]["plot"] = str(args.plot)
     s = basin.summary()
-    lines = [f"{system.name}: basin over {xa[0]} x {ya[0]}: {s['converged_fraction']:.1%} "
-             f"converge, {s['fell_fraction']:.1%} fall (target {s['target']})",
-             f"Lyapunov sublevel estimate: v <= {s['lyapunov_level']}"]
+    lines = [
+        f"{system.name}: basin over {xa[0]} x {ya[0]}: {s['converged_fraction']:.1%} "
+        f"converge, {s['fell_fraction']:.1%} fall (target {s['target']})",
+        f"Lyapunov sublevel estimate: v <= {s['lyapunov_level']}",
+    ]
     lines += [f"wrote {k}: {v}" for k, v in payload["files"].items()]
     return payload, "\n".join(lines)

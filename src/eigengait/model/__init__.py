@@ -1,6 +1,7 @@
 """Model layer: symbolic mechanics and hybrid systems (the only place that knows
 mechanics)."""
 
+from eigengait.model.builder import HybridSystemBuilder
 from eigengait.model.contact import (
     compliant_ground_force,
     constrained_dynamics,
@@ -18,7 +19,6 @@ from eigengait.model.elements import (
 )
 from eigengait.model.hybrid import (
     HybridSystem,
-    HybridSystemBuilder,
     Mode,
     Parameter,
     Transition,

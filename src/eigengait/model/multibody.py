@@ -82,8 +82,9 @@ class PlanarMultibody:
 
     def __init__(self, q: ca.SX, qd: ca.SX, *, gravity=9.81) -> None:
         if q.shape != qd.shape or q.shape[1] != 1:
-            raise ModelError(f"q and qd must be columns of equal size, got {q.shape} and "
-                             f"{qd.shape}")
+            raise ModelError(
+                f"q and qd must be columns of equal size, got {q.shape} and {qd.shape}"
+            )
         self.q, self.qd, self.gravity = q, qd, gravity
         self.bodies: list[Body] = []
         self.points: dict[str, ca.SX] = {}
@@ -92,11 +93,14 @@ class PlanarMultibody:
     def floating_base(self, x=None, z=None, pitch=None) -> Frame:
         """Planar floating base: give the coordinate expressions for ``x``, ``z`` and
         ``pitch``; any left ``None`` is locked at zero."""
-        return Frame(ca.vertcat(0 if x is None else x, 0 if z is None else z),
-                     ca.SX(0) if pitch is None else ca.SX(pitch))
+        return Frame(
+            ca.vertcat(0 if x is None else x, 0 if z is None else z),
+            ca.SX(0) if pitch is None else ca.SX(pitch),
+        )
 
-    def add_body(self, name: str, frame: Frame, *, mass, com: Sequence = (0.0, 0.0),
-                 inertia=0.0) -> Body:
+    def add_body(
+        self, name: str, frame: Frame, *, mass, com: Sequence = (0.0, 0.0), inertia=0.0
+    ) -> Body:
         body = Body(name, frame, ca.SX(mass), tuple(com), ca.SX(inertia))
         self.bodies.append(body)
         return body

@@ -43,8 +43,7 @@ def bias_force(mech: Mechanics) -> ca.SX:
 
 def _rest_states(system: HybridSystem) -> tuple[tuple[int, ...], ca.SX]:
     mech = system.mechanics
-    used = {mech.q[i].name() for i in range(mech.nq)} | {mech.qd[i].name()
-                                                         for i in range(mech.nq)}
+    used = {mech.q[i].name() for i in range(mech.nq)} | {mech.qd[i].name() for i in range(mech.nq)}
     idx = tuple(i for i, n in enumerate(system.state_names) if n not in used)
     return idx, (ca.vertcat(*(system.x[i] for i in idx)) if idx else ca.SX(0, 1))
 
@@ -94,23 +93,40 @@ class ModalDynamics:
         """Compiled ``(z, zd, rest, p, u) -> term`` for ``name`` in ``"inertia"``,
         ``"elastic_force"``, ``"coriolis_force"``, ``"gravity_force"``, ``"bias"``,
         ``"acceleration"``."""
-        valid = ("inertia", "elastic_force", "coriolis_force", "gravity_force", "bias",
-                 "acceleration")
+        valid = (
+            "inertia",
+            "elastic_force",
+            "coriolis_force",
+            "gravity_force",
+            "bias",
+            "acceleration",
+        )
         if name not in valid:
             raise ModelError(f"unknown modal term {name!r}; valid: {', '.join(valid)}")
         sys_ = self.system
-        return ca.Function(f"modal_{name}", [self.z, self.zd, self.rest, sys_.p, sys_.u],
-                           [getattr(self, name)], ["z", "zd", "rest", "p", "u"], [name])
+        return ca.Function(
+            f"modal_{name}",
+            [self.z, self.zd, self.rest, sys_.p, sys_.u],
+            [getattr(self, name)],
+            ["z", "zd", "rest", "p", "u"],
+            [name],
+        )
 
-    def evaluate(self, name: str, z, zd=None, *, params=None, inputs=None,
-                 state=None) -> np.ndarray:
+    def evaluate(
+        self, name: str, z, zd=None, *, params=None, inputs=None, state=None
+    ) -> np.ndarray:
         """Numeric value of a term at ``(z, zd)`` (``zd`` default zero)."""
         sys_ = self.system
         n = self.z.numel()
         zd = np.zeros(n) if zd is None else zd
         x = sys_.state_vector(state)
-        out = self.function(name)(z, zd, x[list(self.rest_index)], sys_.parameter_vector(params),
-                                  sys_.input_vector(inputs))
+        out = self.function(name)(
+            z,
+            zd,
+            x[list(self.rest_index)],
+            sys_.parameter_vector(params),
+            sys_.input_vector(inputs),
+        )
         val = np.array(out)
         return val.ravel() if val.shape[1] == 1 else val
 
@@ -123,8 +139,9 @@ def modal_dynamics(system: HybridSystem, W, *, q0=None) -> ModalDynamics:
     """
     mech = system.mechanics
     if mech is None:
-        raise ModelError(f"{system.name} has no Mechanics; modal coordinates need M(q) and "
-                         f"the potentials")
+        raise ModelError(
+            f"{system.name} has no Mechanics; modal coordinates need M(q) and the potentials"
+        )
     n = mech.nq
     if isinstance(W, ca.SX | ca.DM):
         Wsx = ca.SX(W)
@@ -148,11 +165,24 @@ def modal_dynamics(system: HybridSystem, W, *, q0=None) -> ModalDynamics:
     q_of_z, qd_of_z = ca.DM(q0) + Wsx @ z, Wsx @ zd
     old = ca.vertcat(mech.q, mech.qd)
     new = ca.vertcat(q_of_z, qd_of_z)
-    terms = [mech.mass_matrix, ca.gradient(mech.elastic_potential, mech.q),
-             coriolis_force(mech), ca.gradient(mech.gravity_potential, mech.q)]
+    terms = [
+        mech.mass_matrix,
+        ca.gradient(mech.elastic_potential, mech.q),
+        coriolis_force(mech),
+        ca.gradient(mech.gravity_potential, mech.q),
+    ]
     M, dUe, c, dUg = ca.substitute(terms, [old], [new])
     rest_index, rest = _rest_states(system)
-    return ModalDynamics(system=system, W=W_out, q0=q0, z=z, zd=zd, rest=rest,
-                         rest_index=rest_index, inertia=Wsx.T @ M @ Wsx,
-                         elastic_force=Wsx.T @ dUe, coriolis_force=Wsx.T @ c,
-                         gravity_force=Wsx.T @ dUg)
+    return ModalDynamics(
+        system=system,
+        W=W_out,
+        q0=q0,
+        z=z,
+        zd=zd,
+        rest=rest,
+        rest_index=rest_index,
+        inertia=Wsx.T @ M @ Wsx,
+        elastic_force=Wsx.T @ dUe,
+        coriolis_force=Wsx.T @ c,
+        gravity_force=Wsx.T @ dUg,
+    )

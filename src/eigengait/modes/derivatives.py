@@ -52,11 +52,13 @@ def check_simple(lam: np.ndarray, k: int, gap_tol: float = GAP_TOL) -> None:
         raise ModelError(
             f"eigenvalue {k} ({lam[k]:.12g}) is repeated (gap {gap:.3g} to the nearest "
             f"other eigenvalue): its eigenvector is not unique and has no derivative; "
-            f"choose another configuration or mode")
+            f"choose another configuration or mode"
+        )
 
 
-def eigenpair_derivative(K, M, dK, dM, lam: float, w, *, normalize: str = "unit"
-                         ) -> tuple[np.ndarray, np.ndarray]:
+def eigenpair_derivative(
+    K, M, dK, dM, lam: float, w, *, normalize: str = "unit"
+) -> tuple[np.ndarray, np.ndarray]:
     """Closed-form derivatives of one eigenpair (Appendix B, eqs. 25-26).
 
     ``K``, ``M`` ``(n, n)``; ``dK``, ``dM`` ``(nz, n, n)`` with ``dK[i] = dK/dz_i``;
@@ -82,8 +84,9 @@ def eigenpair_derivative(K, M, dK, dM, lam: float, w, *, normalize: str = "unit"
     return dlam, dw
 
 
-def eigenpair_derivative_ad(pencil_fn: ca.Function, z0, lam0: float, w0, *,
-                            normalize: str = "unit") -> tuple[np.ndarray, np.ndarray]:
+def eigenpair_derivative_ad(
+    pencil_fn: ca.Function, z0, lam0: float, w0, *, normalize: str = "unit"
+) -> tuple[np.ndarray, np.ndarray]:
     """Derivatives by CasADi AD of the eigen-solve: a Newton ``rootfinder`` on
     ``((K(z) - lambda M(z)) w, normalisation) = 0`` started at ``(w0, lam0)``, its
     solution differentiated by CasADi. ``pencil_fn`` maps ``z -> (M, K)``. Returns
@@ -94,8 +97,9 @@ def eigenpair_derivative_ad(pencil_fn: ca.Function, z0, lam0: float, w0, *,
     w, lam = v[:n], v[n]
     norm = w.T @ w if normalize == "unit" else w.T @ M @ w
     F = ca.Function("eig_residual", [v, z], [ca.vertcat((K - lam * M) @ w, 0.5 * (norm - 1))])
-    solver = ca.rootfinder("eig_solve", "newton", F, {"abstol": 1e-15, "max_iter": 50,
-                                                       "error_on_fail": True})
+    solver = ca.rootfinder(
+        "eig_solve", "newton", F, {"abstol": 1e-15, "max_iter": 50, "error_on_fail": True}
+    )
     v0, zs = ca.MX.sym("v0", n + 1), ca.MX.sym("zs", z0.size)
     sol = solver(v0, zs)
     jac = ca.Function("eig_jac", [v0, zs], [ca.jacobian(sol, zs)])
@@ -103,8 +107,9 @@ def eigenpair_derivative_ad(pencil_fn: ca.Function, z0, lam0: float, w0, *,
     return J[n], J[:n]
 
 
-def eigenpair_derivative_fd(pencil_fn, z0, lam0: float, w0, *, normalize: str = "unit",
-                            h: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
+def eigenpair_derivative_fd(
+    pencil_fn, z0, lam0: float, w0, *, normalize: str = "unit", h: float = 1e-4
+) -> tuple[np.ndarray, np.ndarray]:
     """Fourth-order central differences of numeric eigen-solves. ``pencil_fn`` maps a
     numpy ``z`` to ``(M, K)``; the mode is followed by closeness to ``w0`` and its sign
     aligned. Step ``e_i = h max(|z_i|, 1e-3)`` (relative for parameters such as small
@@ -147,12 +152,22 @@ def direction_coordinates(w, reference) -> tuple[np.ndarray, np.ndarray]:
     return B.T @ w / c, B.T / c - np.outer(B.T @ w, r) / c**2
 
 
-def mode_derivatives(system: HybridSystem, q=None, *, wrt: str | Sequence[str] = "configuration",
-                     params: Mapping[str, float] | None = None, inputs=None, state=None,
-                     d=None, task: str | None = None, stance=None,
-                     indices: Sequence[int] | None = None, method: str = "closed_form",
-                     options: ModeOptions | None = None, fd_step: float = 1e-4
-                     ) -> ModeDerivatives:
+def mode_derivatives(
+    system: HybridSystem,
+    q=None,
+    *,
+    wrt: str | Sequence[str] = "configuration",
+    params: Mapping[str, float] | None = None,
+    inputs=None,
+    state=None,
+    d=None,
+    task: str | None = None,
+    stance=None,
+    indices: Sequence[int] | None = None,
+    method: str = "closed_form",
+    options: ModeOptions | None = None,
+    fd_step: float = 1e-4,
+) -> ModeDerivatives:
     """Derivatives of the linear modes of ``system`` at ``q`` with respect to the
     configuration variables (``wrt="configuration"``) or to parameters (a list of names).
 
@@ -191,24 +206,38 @@ def mode_derivatives(system: HybridSystem, q=None, *, wrt: str | Sequence[str] =
             dM, dK = dM[sel], dK[sel]
     for row, k in enumerate(idx):
         if method == "closed_form":
-            out = eigenpair_derivative(K, M, dK, dM, lam[k], W[:, k],
-                                       normalize=options.normalize)
+            out = eigenpair_derivative(K, M, dK, dM, lam[k], W[:, k], normalize=options.normalize)
         elif method == "ad":
-            out = eigenpair_derivative_ad(_mx_pencil(fn, z, rest, p, u, sel), x0, lam[k],
-                                          W[:, k], normalize=options.normalize)
+            out = eigenpair_derivative_ad(
+                _mx_pencil(fn, z, rest, p, u, sel), x0, lam[k], W[:, k], normalize=options.normalize
+            )
         else:
-            out = eigenpair_derivative_fd(_np_pencil(pencil, z, rest, p, u, sel), x0, lam[k],
-                                          W[:, k], normalize=options.normalize, h=fd_step)
+            out = eigenpair_derivative_fd(
+                _np_pencil(pencil, z, rest, p, u, sel),
+                x0,
+                lam[k],
+                W[:, k],
+                normalize=options.normalize,
+                h=fd_step,
+            )
         dlam[row], dW[row] = out
-    return ModeDerivatives(model=system.name, coordinates=pencil.coordinates, variables=names,
-                           indices=idx, eigenvalues=lam[list(idx)],
-                           eigenvectors=W[:, list(idx)], d_eigenvalues=dlam,
-                           d_eigenvectors=dW, normalization=options.normalize)
+    return ModeDerivatives(
+        model=system.name,
+        coordinates=pencil.coordinates,
+        variables=names,
+        indices=idx,
+        eigenvalues=lam[list(idx)],
+        eigenvectors=W[:, list(idx)],
+        d_eigenvalues=dlam,
+        d_eigenvectors=dW,
+        normalization=options.normalize,
+    )
 
 
 def _mx_pencil(fn: ca.Function, z, rest, p, u, sel):
     """``x -> (M, K)`` on MX for the AD method (``x``: the variables or the parameters
     ``sel``)."""
+
     def call(x):
         if sel is None:
             return fn(x, rest, p, u)
@@ -216,6 +245,7 @@ def _mx_pencil(fn: ca.Function, z, rest, p, u, sel):
         for j, i in enumerate(sel):
             pm[i] = x[j]
         return fn(z, rest, pm, u)
+
     return call
 
 
@@ -226,4 +256,5 @@ def _np_pencil(pencil: ModalPencil, z, rest, p, u, sel):
         pv = p.copy()
         pv[sel] = x
         return pencil.evaluate(z, rest, pv, u)
+
     return call

@@ -48,8 +48,9 @@ def _assign(W: np.ndarray, D: np.ndarray) -> list[int]:
     C = np.abs((W / np.linalg.norm(W, axis=0)).T @ (D / np.linalg.norm(D, axis=0)))
     n = W.shape[1]
     if n <= 6:
-        best = max(itertools.permutations(range(n)),
-                   key=lambda perm: sum(C[perm[i], i] for i in range(n)))
+        best = max(
+            itertools.permutations(range(n)), key=lambda perm: sum(C[perm[i], i] for i in range(n))
+        )
         return list(best)
     out, free = [], set(range(n))
     for i in range(n):
@@ -108,9 +109,15 @@ def _gauss_newton(evaluate, x0: np.ndarray, lo, hi, *, gamma, tol, max_iter):
                 break
             step = step / 2
         else:
-            return (x, hist, obj, "stalled",
-                    f"no step lowers the objective at iteration {it} (a local minimum with "
-                    f"error {err:.3g}: no parameters within the bounds match)", evals)
+            return (
+                x,
+                hist,
+                obj,
+                "stalled",
+                f"no step lowers the objective at iteration {it} (a local minimum with "
+                f"error {err:.3g}: no parameters within the bounds match)",
+                evals,
+            )
         x, r, A, err = trial, r_t, A_t, err_t
         hist.append(x.copy())
         obj.append(0.5 * float(r @ r))
@@ -119,13 +126,25 @@ def _gauss_newton(evaluate, x0: np.ndarray, lo, hi, *, gamma, tol, max_iter):
     return x, hist, obj, "max_iterations", f"no convergence in {max_iter} iterations", evals
 
 
-def match_design(system: HybridSystem, free: Sequence[str], configurations, *,
-                 task: str | None = "polar", stance=None, desired=None,
-                 start: Mapping[str, float] | None = None,
-                 params: Mapping[str, float] | None = None, inputs=None, state=None,
-                 bounds: Mapping[str, tuple[float | None, float | None]] | None = None,
-                 gamma: float = 1.0, tol: float = 1e-12, max_iter: int = 50,
-                 options: ModeOptions | None = None, throw: bool = True) -> DesignResult:
+def match_design(
+    system: HybridSystem,
+    free: Sequence[str],
+    configurations,
+    *,
+    task: str | None = "polar",
+    stance=None,
+    desired=None,
+    start: Mapping[str, float] | None = None,
+    params: Mapping[str, float] | None = None,
+    inputs=None,
+    state=None,
+    bounds: Mapping[str, tuple[float | None, float | None]] | None = None,
+    gamma: float = 1.0,
+    tol: float = 1e-12,
+    max_iter: int = 50,
+    options: ModeOptions | None = None,
+    throw: bool = True,
+) -> DesignResult:
     """Modal dynamics matching, Problem 1 step 2 (eq. 8) by the Appendix's Newton
     iteration (see the module docstring).
 
@@ -179,8 +198,9 @@ def match_design(system: HybridSystem, free: Sequence[str], configurations, *,
             for i, k in enumerate(_assign(W, D)):
                 w = W[:, k] if W[:, k] @ D[:, i] >= 0 else -W[:, k]
                 check_simple(lam, k)
-                G = eigenpair_derivative(K, M, dK[sel], dM[sel], lam[k], w,
-                                         normalize=options.normalize)[1]
+                G = eigenpair_derivative(
+                    K, M, dK[sel], dM[sel], lam[k], w, normalize=options.normalize
+                )[1]
                 _, H = direction_coordinates(w, D[:, i])
                 rows.append(H @ G)
                 res.append(H @ (w - D[:, i]))
@@ -188,8 +208,9 @@ def match_design(system: HybridSystem, free: Sequence[str], configurations, *,
         last["errors"] = errs
         return np.concatenate(res), np.vstack(rows), float(errs.max())
 
-    x, hist, _, status, message, evals = _gauss_newton(evaluate, x0, lo, hi, gamma=gamma,
-                                                       tol=tol, max_iter=max_iter)
+    x, hist, _, status, message, evals = _gauss_newton(
+        evaluate, x0, lo, hi, gamma=gamma, tol=tol, max_iter=max_iter
+    )
     evaluate(x)  # errors at the returned point
     errs = last["errors"]
     objective = []
@@ -198,18 +219,30 @@ def match_design(system: HybridSystem, free: Sequence[str], configurations, *,
         p[sel] = xi
         objective.append(_eq8(pencil, Q, rest, p, u, D, options))
     result = DesignResult(
-        model=system.name, coordinates=pencil.coordinates, free=tuple(names), status=status,
-        message=message, iterations=len(hist) - 1,
+        model=system.name,
+        coordinates=pencil.coordinates,
+        free=tuple(names),
+        status=status,
+        message=message,
+        iterations=len(hist) - 1,
         parameters=dict(zip(names, map(float, x), strict=True)),
         start=dict(zip(names, map(float, np.clip(x0, lo, hi)), strict=True)),
-        objective=np.array(objective), history=np.array(hist), configurations=Q,
-        desired=D, errors=errs, max_error=float(errs.max()),
-        stats={**stats, "evaluations": evals})
+        objective=np.array(objective),
+        history=np.array(hist),
+        configurations=Q,
+        desired=D,
+        errors=errs,
+        max_error=float(errs.max()),
+        stats={**stats, "evaluations": evals},
+    )
     if throw and status != "converged":
         best_txt = ", ".join(f"{k}={v:.6g}" for k, v in result.parameters.items())
-        raise MatchingError(f"{system.name}: modal dynamics matching did not converge "
-                            f"({status}): {message}; best max error {result.max_error:.3g} "
-                            f"at {best_txt}", result=result)
+        raise MatchingError(
+            f"{system.name}: modal dynamics matching did not converge "
+            f"({status}): {message}; best max error {result.max_error:.3g} "
+            f"at {best_txt}",
+            result=result,
+        )
     return result
 
 
@@ -235,12 +268,24 @@ def _configurations(pencil, configurations) -> np.ndarray:
     return np.array(rows)
 
 
-def match_invariance(system: HybridSystem, w: Sequence[float], q0: Sequence[float],
-                     free: Sequence[str], *, z: Sequence[float], zd: Sequence[float],
-                     start: Mapping[str, float] | None = None,
-                     params: Mapping[str, float] | None = None, inputs=None, state=None,
-                     bounds=None, gamma: float = 1.0, tol: float = 1e-12,
-                     max_iter: int = 30, throw: bool = True) -> DesignResult:
+def match_invariance(
+    system: HybridSystem,
+    w: Sequence[float],
+    q0: Sequence[float],
+    free: Sequence[str],
+    *,
+    z: Sequence[float],
+    zd: Sequence[float],
+    start: Mapping[str, float] | None = None,
+    params: Mapping[str, float] | None = None,
+    inputs=None,
+    state=None,
+    bounds=None,
+    gamma: float = 1.0,
+    tol: float = 1e-12,
+    max_iter: int = 30,
+    throw: bool = True,
+) -> DesignResult:
     """Problem 1 step 3: choose the parameters ``free`` so that ``w`` through ``q0`` is an
     eigenvector of the nonlinear dynamics (Definition 1) on the grid ``z x zd``.
 
@@ -255,8 +300,9 @@ def match_invariance(system: HybridSystem, w: Sequence[float], q0: Sequence[floa
         raise ModelError(f"{system.name} has no Mechanics")
     w = np.asarray(w, float).ravel()
     q0 = np.asarray(q0, float).ravel()
-    Z, ZD = (a.ravel() for a in np.meshgrid(np.asarray(z, float), np.asarray(zd, float),
-                                            indexing="ij"))
+    Z, ZD = (
+        a.ravel() for a in np.meshgrid(np.asarray(z, float), np.asarray(zd, float), indexing="ij")
+    )
     rest_index, _ = _rest_states(system)
     rest = system.state_vector(state)[list(rest_index)]
     p0, u = system.parameter_vector(params), system.input_vector(inputs)
@@ -281,21 +327,33 @@ def match_invariance(system: HybridSystem, w: Sequence[float], q0: Sequence[floa
             raise ModelError("the residual is not finite at these parameters")
         return r, J[:, sel], float(np.linalg.norm(r.reshape(-1, nq), axis=1).max())
 
-    x, hist, obj, status, message, evals = _gauss_newton(evaluate, x0, lo, hi, gamma=gamma,
-                                                         tol=tol, max_iter=max_iter)
+    x, hist, obj, status, message, evals = _gauss_newton(
+        evaluate, x0, lo, hi, gamma=gamma, tol=tol, max_iter=max_iter
+    )
     r, _, err = evaluate(x)
     result = DesignResult(
-        model=system.name, coordinates="definition1", free=tuple(names), status=status,
-        message=message, iterations=len(hist) - 1,
+        model=system.name,
+        coordinates="definition1",
+        free=tuple(names),
+        status=status,
+        message=message,
+        iterations=len(hist) - 1,
         parameters=dict(zip(names, map(float, x), strict=True)),
         start=dict(zip(names, map(float, np.clip(x0, lo, hi)), strict=True)),
-        objective=np.array(obj), history=np.array(hist),
-        configurations=np.column_stack([Z, ZD]), desired=w[:, None],
-        errors=np.linalg.norm(r.reshape(-1, nq), axis=1)[:, None], max_error=err,
-        stats={"evaluations": evals})
+        objective=np.array(obj),
+        history=np.array(hist),
+        configurations=np.column_stack([Z, ZD]),
+        desired=w[:, None],
+        errors=np.linalg.norm(r.reshape(-1, nq), axis=1)[:, None],
+        max_error=err,
+        stats={"evaluations": evals},
+    )
     if throw and status != "converged":
         best_txt = ", ".join(f"{k}={v:.6g}" for k, v in result.parameters.items())
-        raise MatchingError(f"{system.name}: invariance matching did not converge "
-                            f"({status}): {message}; best max residual {result.max_error:.3g} "
-                            f"at {best_txt}", result=result)
+        raise MatchingError(
+            f"{system.name}: invariance matching did not converge "
+            f"({status}): {message}; best max residual {result.max_error:.3g} "
+            f"at {best_txt}",
+            result=result,
+        )
     return result

@@ -44,14 +44,16 @@ def _residual_function(system: HybridSystem) -> ca.Function:
     z, zd = ca.SX.sym("z"), ca.SX.sym("zd")
     w, q0 = ca.SX.sym("w", n), ca.SX.sym("q0", n)
     terms = [mech.mass_matrix, bias_force(mech), ca.gradient(mech.elastic_potential, mech.q)]
-    M, b, dUe = ca.substitute(terms, [ca.vertcat(mech.q, mech.qd)],
-                              [ca.vertcat(q0 + w * z, w * zd)])
+    M, b, dUe = ca.substitute(
+        terms, [ca.vertcat(mech.q, mech.qd)], [ca.vertcat(q0 + w * z, w * zd)]
+    )
     a, c = M @ w, b + dUe
     zdd = -(a.T @ c) / (a.T @ a)
     r = c + a * zdd
     _, rest = _rest_states(system)
-    return ca.Function("definition1_residual", [z, zd, w, q0, rest, system.p, system.u],
-                       [r, ca.norm_2(c), zdd])
+    return ca.Function(
+        "definition1_residual", [z, zd, w, q0, rest, system.p, system.u], [r, ca.norm_2(c), zdd]
+    )
 
 
 @functools.lru_cache(maxsize=32)
@@ -60,8 +62,7 @@ def _equilibrium_function(system: HybridSystem) -> ca.Function:
     _, rest = _rest_states(system)
     U = mech.elastic_potential + mech.gravity_potential
     x_q = ca.vertcat(mech.q)
-    return ca.Function("static_force", [x_q, rest, system.p, system.u],
-                       [ca.gradient(U, mech.q)])
+    return ca.Function("static_force", [x_q, rest, system.p, system.u], [ca.gradient(U, mech.q)])
 
 
 def _check(system: HybridSystem, w, q0) -> tuple[np.ndarray, np.ndarray, int]:
@@ -71,8 +72,10 @@ def _check(system: HybridSystem, w, q0) -> tuple[np.ndarray, np.ndarray, int]:
     w = np.asarray(w, dtype=float).ravel()
     q0 = np.asarray(q0, dtype=float).ravel()
     if w.size != n or q0.size != n:
-        raise ModelError(f"w and q0 must have {n} entries (the coordinates of "
-                         f"{system.name}), got {w.size} and {q0.size}")
+        raise ModelError(
+            f"w and q0 must have {n} entries (the coordinates of "
+            f"{system.name}), got {w.size} and {q0.size}"
+        )
     if not np.all(np.isfinite(w)) or np.linalg.norm(w) == 0:
         raise ModelError(f"w must be a finite nonzero vector, got {w}")
     return w, q0, n
@@ -81,15 +84,23 @@ def _check(system: HybridSystem, w, q0) -> tuple[np.ndarray, np.ndarray, int]:
 def _q_index(system: HybridSystem) -> tuple[list[int], list[int]]:
     mech = system.mechanics
     names = system.state_names
-    return ([names.index(mech.q[i].name()) for i in range(mech.nq)],
-            [names.index(mech.qd[i].name()) for i in range(mech.nq)])
+    return (
+        [names.index(mech.q[i].name()) for i in range(mech.nq)],
+        [names.index(mech.qd[i].name()) for i in range(mech.nq)],
+    )
 
 
-def eigenvector_residual(system: HybridSystem, w: Sequence[float], q0: Sequence[float], *,
-                         z: Sequence[float], zd: Sequence[float],
-                         params: Mapping[str, float] | None = None,
-                         inputs: Mapping[str, float] | None = None,
-                         state: Mapping[str, float] | None = None) -> InvarianceResult:
+def eigenvector_residual(
+    system: HybridSystem,
+    w: Sequence[float],
+    q0: Sequence[float],
+    *,
+    z: Sequence[float],
+    zd: Sequence[float],
+    params: Mapping[str, float] | None = None,
+    inputs: Mapping[str, float] | None = None,
+    state: Mapping[str, float] | None = None,
+) -> InvarianceResult:
     """The residual of Definition 1 (eq. 7) for the direction ``w`` through ``q0`` on the
     grid ``z x zd`` (see the module docstring); arrays ``(len(z), len(zd))``."""
     w, q0, _ = _check(system, w, q0)
@@ -106,12 +117,27 @@ def eigenvector_residual(system: HybridSystem, w: Sequence[float], q0: Sequence[
     with np.errstate(invalid="ignore", divide="ignore"):
         rel = np.where(c > 0, r / np.where(c > 0, c, 1.0), 0.0)
     eq = float(np.linalg.norm(np.array(_equilibrium_function(system)(q0, rest, p, u))))
-    return InvarianceResult(model=system.name, w=w, q0=q0, z=z, zd=zd, residual=r,
-                            relative=rel, zdd=zdd, equilibrium_residual=eq)
+    return InvarianceResult(
+        model=system.name,
+        w=w,
+        q0=q0,
+        z=z,
+        zd=zd,
+        residual=r,
+        relative=rel,
+        zdd=zdd,
+        equilibrium_residual=eq,
+    )
 
 
-def mode_distance(traj: Trajectory, w: Sequence[float], q0: Sequence[float], *,
-                  W: np.ndarray | None = None, label: str = "") -> ModeDistance:
+def mode_distance(
+    traj: Trajectory,
+    w: Sequence[float],
+    q0: Sequence[float],
+    *,
+    W: np.ndarray | None = None,
+    label: str = "",
+) -> ModeDistance:
     """Distance of the trajectory ``traj`` from the set W of Definition 2 for the
     direction ``w`` through ``q0``; with a modal matrix ``W`` also ``z = W^-1 q``."""
     system = traj.system
@@ -129,19 +155,40 @@ def mode_distance(traj: Trajectory, w: Sequence[float], q0: Sequence[float], *,
         if W.shape != (n, n):
             raise ModelError(f"W must be ({n}, {n}), got {W.shape}")
         z, zdot = np.linalg.solve(W, q.T).T, np.linalg.solve(W, qd.T).T
-    return ModeDistance(model=system.name, w=w, q0=q0, t=traj.t.copy(), q=q, qd=qd,
-                        distance_q=dist_q, distance_qd=dist_qd,
-                        amplitude=(q - q0) @ w / (w @ w), straightness=straight, W=W,
-                        z=z, zd=zdot, label=label)
+    return ModeDistance(
+        model=system.name,
+        w=w,
+        q0=q0,
+        t=traj.t.copy(),
+        q=q,
+        qd=qd,
+        distance_q=dist_q,
+        distance_qd=dist_qd,
+        amplitude=(q - q0) @ w / (w @ w),
+        straightness=straight,
+        W=W,
+        z=z,
+        zd=zdot,
+        label=label,
+    )
 
 
-def simulate_on_mode(system: HybridSystem, w: Sequence[float], q0: Sequence[float],
-                     z0: float, zd0: float = 0.0, *, t_final: float,
-                     params: Mapping[str, float] | None = None,
-                     inputs: Mapping[str, float] | None = None,
-                     state: Mapping[str, float] | None = None, mode: str | None = None,
-                     W: np.ndarray | None = None, options: SimOptions | None = None,
-                     label: str = "") -> tuple[Trajectory, ModeDistance]:
+def simulate_on_mode(
+    system: HybridSystem,
+    w: Sequence[float],
+    q0: Sequence[float],
+    z0: float,
+    zd0: float = 0.0,
+    *,
+    t_final: float,
+    params: Mapping[str, float] | None = None,
+    inputs: Mapping[str, float] | None = None,
+    state: Mapping[str, float] | None = None,
+    mode: str | None = None,
+    W: np.ndarray | None = None,
+    options: SimOptions | None = None,
+    label: str = "",
+) -> tuple[Trajectory, ModeDistance]:
     """Simulate from ``q = q0 + w z0``, ``qd = w zd0`` (a point of W) for ``t_final`` and
     measure the distance from W (:func:`mode_distance`). Returns ``(trajectory,
     distance)``."""
@@ -151,6 +198,13 @@ def simulate_on_mode(system: HybridSystem, w: Sequence[float], q0: Sequence[floa
     for i, j, qi, qdi in zip(iq, iqd, q0 + w * z0, w * zd0, strict=True):
         init[system.state_names[i]] = float(qi)
         init[system.state_names[j]] = float(qdi)
-    traj = simulate(system, init, params=params, inputs=inputs, mode=mode, t_final=t_final,
-                    options=options or SimOptions(rtol=1e-11, atol=1e-11))
+    traj = simulate(
+        system,
+        init,
+        params=params,
+        inputs=inputs,
+        mode=mode,
+        t_final=t_final,
+        options=options or SimOptions(rtol=1e-11, atol=1e-11),
+    )
     return traj, mode_distance(traj, w, q0, W=W, label=label)

@@ -61,11 +61,14 @@ class ModeOptions:
 
     def __post_init__(self) -> None:
         if self.normalize not in ("unit", "mass"):
-            raise ModelError(f"ModeOptions.normalize must be 'unit' or 'mass', got "
-                             f"{self.normalize!r}")
+            raise ModelError(
+                f"ModeOptions.normalize must be 'unit' or 'mass', got {self.normalize!r}"
+            )
         if self.stiffness not in ("definite", "semidefinite", "any"):
-            raise ModelError(f"ModeOptions.stiffness must be 'definite', 'semidefinite' or "
-                             f"'any', got {self.stiffness!r}")
+            raise ModelError(
+                f"ModeOptions.stiffness must be 'definite', 'semidefinite' or "
+                f"'any', got {self.stiffness!r}"
+            )
         if not 0 < self.tol < 1:
             raise ModelError(f"ModeOptions.tol must be in (0, 1), got {self.tol}")
 
@@ -73,22 +76,26 @@ class ModeOptions:
 def _check_pencil(K: np.ndarray, M: np.ndarray, options: ModeOptions) -> None:
     for name, A in (("K", K), ("M", M)):
         if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape != K.shape:
-            raise ModelError(f"{name} must be a square matrix of the shape of K, got "
-                             f"{A.shape} (K is {K.shape})")
+            raise ModelError(
+                f"{name} must be a square matrix of the shape of K, got {A.shape} (K is {K.shape})"
+            )
         if not np.all(np.isfinite(A)):
             raise ModelError(f"{name} contains NaN or infinite entries")
         scale = max(np.abs(A).max(), 1e-300)
         if np.abs(A - A.T).max() > options.tol * scale:
-            raise ModelError(f"{name} is not symmetric (asymmetry "
-                             f"{np.abs(A - A.T).max():.3g}); the eigenproblem needs "
-                             f"symmetric M and K")
+            raise ModelError(
+                f"{name} is not symmetric (asymmetry "
+                f"{np.abs(A - A.T).max():.3g}); the eigenproblem needs "
+                f"symmetric M and K"
+            )
     eig_M = np.linalg.eigvalsh(0.5 * (M + M.T))
     if eig_M.min() <= options.tol * max(abs(eig_M).max(), 1e-300):
         raise ModelError(
             f"M is not positive definite (smallest eigenvalue {eig_M.min():.3g}, largest "
             f"{eig_M.max():.3g}): check masses and inertias, or the configuration (a "
             f"singular task map, e.g. a stretched knee, makes the task-space inertia "
-            f"singular)")
+            f"singular)"
+        )
     if options.stiffness == "any":
         return
     eig_K = np.linalg.eigvalsh(0.5 * (K + K.T))
@@ -98,10 +105,13 @@ def _check_pencil(K: np.ndarray, M: np.ndarray, options: ModeOptions) -> None:
             f"K is not positive definite (smallest eigenvalue {eig_K.min():.3g}): a zero "
             f"eigenvalue is a rigid-body mode (a free-floating base: use a stance), a "
             f"negative one an unstable direction; pass ModeOptions(stiffness="
-            f"'semidefinite') or 'any' to accept them (command line: --stiffness)")
+            f"'semidefinite') or 'any' to accept them (command line: --stiffness)"
+        )
     if options.stiffness == "semidefinite" and eig_K.min() < -floor:
-        raise ModelError(f"K has a negative eigenvalue ({eig_K.min():.3g}); pass "
-                         f"ModeOptions(stiffness='any') to accept unstable directions")
+        raise ModelError(
+            f"K has a negative eigenvalue ({eig_K.min():.3g}); pass "
+            f"ModeOptions(stiffness='any') to accept unstable directions"
+        )
 
 
 def sign_convention(w: np.ndarray) -> np.ndarray:
@@ -112,8 +122,7 @@ def sign_convention(w: np.ndarray) -> np.ndarray:
     return w if w[k] >= 0 else -w
 
 
-def generalized_modes(K, M, *, options: ModeOptions | None = None
-                      ) -> tuple[np.ndarray, np.ndarray]:
+def generalized_modes(K, M, *, options: ModeOptions | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Solve ``lambda M w = K w`` for symmetric ``K`` and positive definite ``M``.
 
     Returns ``(lam, W)``: eigenvalues ascending ``(n,)`` and eigenvectors as columns
@@ -161,12 +170,19 @@ def select_mode(W: np.ndarray, target) -> tuple[int, np.ndarray]:
     return k, (W[:, k] if cos[k] >= 0 else -W[:, k]).copy()
 
 
-def linear_modes(system: HybridSystem, q: Mapping[str, float] | Sequence[float] | None = None,
-                 *, params: Mapping[str, float] | None = None,
-                 inputs: Mapping[str, float] | None = None,
-                 state: Mapping[str, float] | None = None, d: Sequence[float] | None = None,
-                 task: str | None = None, stance=None, target: Sequence[float] | None = None,
-                 options: ModeOptions | None = None) -> LinearModes:
+def linear_modes(
+    system: HybridSystem,
+    q: Mapping[str, float] | Sequence[float] | None = None,
+    *,
+    params: Mapping[str, float] | None = None,
+    inputs: Mapping[str, float] | None = None,
+    state: Mapping[str, float] | None = None,
+    d: Sequence[float] | None = None,
+    task: str | None = None,
+    stance=None,
+    target: Sequence[float] | None = None,
+    options: ModeOptions | None = None,
+) -> LinearModes:
     """Linear modes of ``system`` at the configuration ``q``.
 
     Parameters
@@ -202,8 +218,9 @@ def linear_modes(system: HybridSystem, q: Mapping[str, float] | Sequence[float] 
     return modes_at(pencil, z, rest, p, u, options=options, target=target)
 
 
-def modes_at(pencil: ModalPencil, z, rest, p, u, *, options: ModeOptions,
-             target=None) -> LinearModes:
+def modes_at(
+    pencil: ModalPencil, z, rest, p, u, *, options: ModeOptions, target=None
+) -> LinearModes:
     """:func:`linear_modes` for numeric pencil arguments (used by the iterations)."""
     M, K = pencil.evaluate(z, rest, p, u)
     lam, W = generalized_modes(K, M, options=options)
@@ -215,18 +232,35 @@ def modes_at(pencil: ModalPencil, z, rest, p, u, *, options: ModeOptions,
     with np.errstate(invalid="ignore"):
         omega = np.sqrt(lam)
     return LinearModes(
-        model=pencil.system.name, coordinates=pencil.coordinates,
+        model=pencil.system.name,
+        coordinates=pencil.coordinates,
         configuration=dict(zip(pencil.variable_names, map(float, z), strict=True)),
-        component_names=pencil.component_names, eigenvalues=lam, eigenvectors=W,
-        omega=omega, frequency_hz=omega / (2 * np.pi), mass_matrix=M, stiffness_matrix=K,
-        normalization=options.normalize, with_gravity=options.with_gravity,
-        selected=selected, target=t)
+        component_names=pencil.component_names,
+        eigenvalues=lam,
+        eigenvectors=W,
+        omega=omega,
+        frequency_hz=omega / (2 * np.pi),
+        mass_matrix=M,
+        stiffness_matrix=K,
+        normalization=options.normalize,
+        with_gravity=options.with_gravity,
+        selected=selected,
+        target=t,
+    )
 
 
-def mode_field(system: HybridSystem, axes: Mapping[str, Sequence[float]],
-               q: Mapping[str, float] | None = None, *, params=None, inputs=None, state=None,
-               task: str | None = None, stance=None,
-               options: ModeOptions | None = None) -> ModeField:
+def mode_field(
+    system: HybridSystem,
+    axes: Mapping[str, Sequence[float]],
+    q: Mapping[str, float] | None = None,
+    *,
+    params=None,
+    inputs=None,
+    state=None,
+    task: str | None = None,
+    stance=None,
+    options: ModeOptions | None = None,
+) -> ModeField:
     """Linear modes over the grid of two coordinates ``axes`` (name -> values), the
     other coordinates fixed at ``q`` (default state). Eigenvector signs are made
     continuous along the grid (each agrees with its predecessor). Points where the pencil
@@ -239,8 +273,9 @@ def mode_field(system: HybridSystem, axes: Mapping[str, Sequence[float]],
     for name in axes:
         if name not in pencil.q_names:
             raise unknown_name("coordinate", name, pencil.q_names)
-    (a_name, a_vals), (b_name, b_vals) = ((k, np.asarray(v, float).ravel())
-                                          for k, v in axes.items())
+    (a_name, a_vals), (b_name, b_vals) = (
+        (k, np.asarray(v, float).ravel()) for k, v in axes.items()
+    )
     rest, p, u = pencil.arguments(params, inputs, state)
     base = dict(q or {})
     n = pencil.n
@@ -252,8 +287,9 @@ def mode_field(system: HybridSystem, axes: Mapping[str, Sequence[float]],
         for j, b in enumerate(b_vals):
             z = pencil.configuration({**base, a_name: a, b_name: b})
             try:
-                lam[i, j], W = generalized_modes(*pencil.evaluate(z, rest, p, u)[::-1],
-                                                 options=options)
+                lam[i, j], W = generalized_modes(
+                    *pencil.evaluate(z, rest, p, u)[::-1], options=options
+                )
             except ModelError:  # a singular point of the grid (stretched knee): NaN
                 failed += 1
                 continue
@@ -264,12 +300,23 @@ def mode_field(system: HybridSystem, axes: Mapping[str, Sequence[float]],
             if j == 0:
                 prev_row = W
     if failed == lam.shape[0] * lam.shape[1]:
-        raise ModelError(f"mode_field: the modes could not be computed at any point of the "
-                         f"grid (e.g. at {a_name}={a_vals[0]:.6g}, {b_name}={b_vals[0]:.6g}: "
-                         f"see linear_modes there for the reason)")
-    fixed = {k: v for k, v in zip(pencil.q_names, pencil.as_q(pencil.configuration(base)),
-                                  strict=True) if k not in axes}
-    return ModeField(model=system.name, coordinates=pencil.coordinates,
-                     axes=(a_name, b_name), grid=(a_vals, b_vals), fixed=fixed,
-                     component_names=pencil.component_names, eigenvalues=lam,
-                     eigenvectors=vec)
+        raise ModelError(
+            f"mode_field: the modes could not be computed at any point of the "
+            f"grid (e.g. at {a_name}={a_vals[0]:.6g}, {b_name}={b_vals[0]:.6g}: "
+            f"see linear_modes there for the reason)"
+        )
+    fixed = {
+        k: v
+        for k, v in zip(pencil.q_names, pencil.as_q(pencil.configuration(base)), strict=True)
+        if k not in axes
+    }
+    return ModeField(
+        model=system.name,
+        coordinates=pencil.coordinates,
+        axes=(a_name, b_name),
+        grid=(a_vals, b_vals),
+        fixed=fixed,
+        component_names=pencil.component_names,
+        eigenvalues=lam,
+        eigenvectors=vec,
+    )

@@ -69,16 +69,27 @@ class _Evaluator:
         check_simple(lam, k)
         M, K, dM, dK = self.pencil.evaluate_derivatives(z, self.rest, self.p, self.u, "z")
         self.stats["derivatives"] += 1
-        return eigenpair_derivative(K, M, dK, dM, lam[k], w,
-                                    normalize=self.options.normalize)[1]
+        return eigenpair_derivative(K, M, dK, dM, lam[k], w, normalize=self.options.normalize)[1]
 
 
-def match_mode(system: HybridSystem, target: Sequence[float], start=None, *,
-               desired=None, task: str | None = None, stance=None,
-               params: Mapping[str, float] | None = None, inputs=None, state=None,
-               gamma: float = 1.0, tol: float = 1e-12, max_iter: int = 50,
-               max_step: float = 0.25, options: ModeOptions | None = None,
-               throw: bool = True) -> MatchResult:
+def match_mode(
+    system: HybridSystem,
+    target: Sequence[float],
+    start=None,
+    *,
+    desired=None,
+    task: str | None = None,
+    stance=None,
+    params: Mapping[str, float] | None = None,
+    inputs=None,
+    state=None,
+    gamma: float = 1.0,
+    tol: float = 1e-12,
+    max_iter: int = 50,
+    max_step: float = 0.25,
+    options: ModeOptions | None = None,
+    throw: bool = True,
+) -> MatchResult:
     """Find a configuration whose mode points along ``target`` (modal matching, eq. 17
     with a stance, eq. 18 otherwise).
 
@@ -103,8 +114,10 @@ def match_mode(system: HybridSystem, target: Sequence[float], start=None, *,
     """
     options = options or ModeOptions()
     if not (gamma > 0 and max_step > 0 and max_iter >= 0 and tol > 0):
-        raise ModelError(f"need gamma > 0, max_step > 0, tol > 0 and max_iter >= 0, got "
-                         f"{gamma}, {max_step}, {tol}, {max_iter}")
+        raise ModelError(
+            f"need gamma > 0, max_step > 0, tol > 0 and max_iter >= 0, got "
+            f"{gamma}, {max_step}, {tol}, {max_iter}"
+        )
     pencil = modal_pencil(system, task=task, stance=stance, with_gravity=options.with_gravity)
     t = unit(target, pencil.n)
     z = pencil.configuration(start)
@@ -135,12 +148,14 @@ def match_mode(system: HybridSystem, target: Sequence[float], start=None, *,
         _, s, Vt = np.linalg.svd(J)
         if s.min() <= _SINGULAR * max(1.0, s.max()):
             status = "singular_jacobian"
-            message = (f"the mode cannot be turned further toward the target at iterate "
-                       f"{len(path) - 1} (smallest singular value of J {s.min():.3g}): the "
-                       f"target direction is probably unreachable")
+            message = (
+                f"the mode cannot be turned further toward the target at iterate "
+                f"{len(path) - 1} (smallest singular value of J {s.min():.3g}): the "
+                f"target direction is probably unreachable"
+            )
             it -= 1
             break
-        Z = Vt[J.shape[0]:]
+        Z = Vt[J.shape[0] :]
         J_aug = np.vstack([J, Z])
         dz = gamma * np.linalg.solve(J_aug, np.concatenate([*rhs, Z @ (z_des - z)]))
         big = np.abs(dz).max()
@@ -149,8 +164,10 @@ def match_mode(system: HybridSystem, target: Sequence[float], start=None, *,
         step = _take_step(ev, z, dz)
         if step is None:
             status = "left_domain"
-            message = (f"every step from iterate {len(path) - 1} left the domain (M or K not "
-                       f"positive definite)")
+            message = (
+                f"every step from iterate {len(path) - 1} left the domain (M or K not "
+                f"positive definite)"
+            )
             it -= 1
             break
         z, (lam, _, k, w) = step
@@ -164,19 +181,32 @@ def match_mode(system: HybridSystem, target: Sequence[float], start=None, *,
     path_a, modes_a, res_a = np.array(path), np.array(modes), np.array(res)
     lam_b, _, k_b, w_b = ev.mode(path_a[best])
     result = MatchResult(
-        model=system.name, coordinates=pencil.coordinates,
-        form="eq17" if anchor is not None else "eq18", variables=pencil.variable_names,
-        component_names=pencil.component_names, target=t, status=status, message=message,
-        iterations=max(it, 0), residual=float(res_a[best]),
+        model=system.name,
+        coordinates=pencil.coordinates,
+        form="eq17" if anchor is not None else "eq18",
+        variables=pencil.variable_names,
+        component_names=pencil.component_names,
+        target=t,
+        status=status,
+        message=message,
+        iterations=max(it, 0),
+        residual=float(res_a[best]),
         best=dict(zip(pencil.variable_names, map(float, path_a[best]), strict=True)),
-        mode=w_b, eigenvalue=float(lam_b[k_b]), path=path_a, modes=modes_a,
-        residuals=res_a, angles=np.array([angle_between(v, t) for v in modes_a]),
-        stats=ev.stats)
+        mode=w_b,
+        eigenvalue=float(lam_b[k_b]),
+        path=path_a,
+        modes=modes_a,
+        residuals=res_a,
+        angles=np.array([angle_between(v, t) for v in modes_a]),
+        stats=ev.stats,
+    )
     if throw and status != "converged":
         best_txt = ", ".join(f"{k}={v:.6g}" for k, v in result.best.items())
-        raise MatchingError(f"{system.name}: modal matching did not converge ({status}): "
-                            f"{message}; best residual {result.residual:.3g} at {best_txt}",
-                            result=result)
+        raise MatchingError(
+            f"{system.name}: modal matching did not converge ({status}): "
+            f"{message}; best residual {result.residual:.3g} at {best_txt}",
+            result=result,
+        )
     return result
 
 
@@ -194,12 +224,24 @@ def _take_step(ev: _Evaluator, z, dz):
     return None
 
 
-def simulate_deflection(system: HybridSystem, configuration, direction: Sequence[float], *,
-                        speed: float, t_final: float | None = None, until: str | None = None,
-                        t_max: float | None = None, task: str | None = None, stance=None,
-                        mode: str | None = None, params=None, inputs=None, state=None,
-                        options: SimOptions | None = None,
-                        label: str = "") -> tuple[Trajectory, ModeDistance]:
+def simulate_deflection(
+    system: HybridSystem,
+    configuration,
+    direction: Sequence[float],
+    *,
+    speed: float,
+    t_final: float | None = None,
+    until: str | None = None,
+    t_max: float | None = None,
+    task: str | None = None,
+    stance=None,
+    mode: str | None = None,
+    params=None,
+    inputs=None,
+    state=None,
+    options: SimOptions | None = None,
+    label: str = "",
+) -> tuple[Trajectory, ModeDistance]:
     """Start the model at ``configuration`` (variables of the pencil, e.g.
     ``MatchResult.best``) with the velocity ``speed * direction`` in the pencil's
     coordinates (a compression along the mode) and simulate it. Returns the trajectory and
@@ -208,8 +250,7 @@ def simulate_deflection(system: HybridSystem, configuration, direction: Sequence
     modal matching paper)."""
     pencil = modal_pencil(system, task=task, stance=stance)
     if pencil.stance is not None and pencil.stance.d.numel():
-        raise ModelError("simulate_deflection supports stances without artificial "
-                         "coordinates d")
+        raise ModelError("simulate_deflection supports stances without artificial coordinates d")
     v = unit(direction, pencil.n, "direction") * float(speed)
     if isinstance(configuration, Mapping):
         known = {k: val for k, val in configuration.items() if k in pencil.q_names}
@@ -224,26 +265,53 @@ def simulate_deflection(system: HybridSystem, configuration, direction: Sequence
     for i in range(mech.nq):
         init[mech.q[i].name()] = float(q[i])
         init[mech.qd[i].name()] = float(qd.ravel()[i])
-    traj = simulate(system, init, params=params, inputs=inputs, mode=mode, t_final=t_final,
-                    until=until, t_max=t_max, options=options or SimOptions())
+    traj = simulate(
+        system,
+        init,
+        params=params,
+        inputs=inputs,
+        mode=mode,
+        t_final=t_final,
+        until=until,
+        t_max=t_max,
+        options=options or SimOptions(),
+    )
     names = system.state_names
     iq = [names.index(mech.q[i].name()) for i in range(mech.nq)]
     iqd = [names.index(mech.qd[i].name()) for i in range(mech.nq)]
     fx, fv = pencil.coordinate_function(), pencil.velocity_map_function()
-    x = np.array([np.array(fx(traj.x[j, iq], traj.x[j, _rest_i(pencil)], p)).ravel()
-                  for j in range(len(traj.t))])
-    xd = np.array([np.linalg.lstsq(np.array(fv(pencil.configuration(traj.x[j, iq]),
-                                               traj.x[j, _rest_i(pencil)], p)),
-                                   traj.x[j, iqd], rcond=None)[0] for j in range(len(traj.t))])
+    x = np.array(
+        [
+            np.array(fx(traj.x[j, iq], traj.x[j, _rest_i(pencil)], p)).ravel()
+            for j in range(len(traj.t))
+        ]
+    )
+    xd = np.array(
+        [
+            np.linalg.lstsq(
+                np.array(fv(pencil.configuration(traj.x[j, iq]), traj.x[j, _rest_i(pencil)], p)),
+                traj.x[j, iqd],
+                rcond=None,
+            )[0]
+            for j in range(len(traj.t))
+        ]
+    )
     w, x0 = v / np.linalg.norm(v), x[0]
     perp = np.eye(w.size) - np.outer(w, w)
     sv = np.linalg.svd(x - x.mean(axis=0), compute_uv=False)
     return traj, ModeDistance(
-        model=system.name, w=w, q0=x0, t=traj.t.copy(), q=x, qd=xd,
+        model=system.name,
+        w=w,
+        q0=x0,
+        t=traj.t.copy(),
+        q=x,
+        qd=xd,
         distance_q=np.linalg.norm((x - x0) @ perp, axis=1),
-        distance_qd=np.linalg.norm(xd @ perp, axis=1), amplitude=(x - x0) @ w,
+        distance_qd=np.linalg.norm(xd @ perp, axis=1),
+        amplitude=(x - x0) @ w,
         straightness=float(np.sqrt(np.sum(sv[1:] ** 2)) / sv[0]) if sv[0] > 0 else 0.0,
-        label=label)
+        label=label,
+    )
 
 
 def _rest_i(pencil: ModalPencil) -> list[int]:

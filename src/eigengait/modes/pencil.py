@@ -83,8 +83,9 @@ class ModalPencil:
     @functools.cache  # noqa: B019 - immutable pencil, cache lives as long as it does
     def matrices_function(self) -> ca.Function:
         """``(z, rest, p, u) -> (M, K)``."""
-        return ca.Function("pencil", self._inputs(), [self.M, self.K],
-                           ["z", "rest", "p", "u"], ["M", "K"])
+        return ca.Function(
+            "pencil", self._inputs(), [self.M, self.K], ["z", "rest", "p", "u"], ["M", "K"]
+        )
 
     @functools.cache  # noqa: B019
     def derivative_function(self, wrt: str) -> ca.Function:
@@ -101,9 +102,11 @@ class ModalPencil:
         if self.stance is None:
             raise ModelError(f"{self.coordinates}: only stance pencils have constraints")
         st = self.stance
-        return ca.Function("phi", [self.variables, st.anchor, self.rest, self.system.p],
-                           [st.phi, ca.jacobian(st.phi, self.variables),
-                            ca.jacobian(st.phi, st.anchor)])
+        return ca.Function(
+            "phi",
+            [self.variables, st.anchor, self.rest, self.system.p],
+            [st.phi, ca.jacobian(st.phi, self.variables), ca.jacobian(st.phi, st.anchor)],
+        )
 
     def anchor_at(self, z, rest, p) -> np.ndarray:
         """The contact anchor that makes ``phi(z) = 0`` (stance only; ``phi`` is affine in
@@ -175,8 +178,9 @@ class ModalPencil:
         else:
             qv = np.asarray(q, dtype=float).ravel()
             if qv.size != len(self.q_names):
-                raise ModelError(f"q must have {len(self.q_names)} entries "
-                                 f"{list(self.q_names)}, got {qv.size}")
+                raise ModelError(
+                    f"q must have {len(self.q_names)} entries {list(self.q_names)}, got {qv.size}"
+                )
             if not np.all(np.isfinite(qv)):
                 raise ModelError(f"q must be finite, got {qv}")
         if self.stance is None:
@@ -196,7 +200,7 @@ class ModalPencil:
         q = np.empty(len(self.q_names))
         nb, nd = len(st.base), st.d.numel()
         q[list(st.base)] = z[:nb]
-        q[list(st.joints)] = z[nb + nd:]
+        q[list(st.joints)] = z[nb + nd :]
         return q
 
     def evaluate(self, z, rest, p, u) -> tuple[np.ndarray, np.ndarray]:
@@ -216,12 +220,14 @@ class ModalPencil:
 
 def _check_finite(pencil: ModalPencil, z, *arrays) -> None:
     if not all(np.all(np.isfinite(a)) for a in arrays):
-        at = ", ".join(f"{n}={v:.6g}" for n, v in zip(pencil.variable_names,
-                                                      np.ravel(z), strict=True))
+        at = ", ".join(
+            f"{n}={v:.6g}" for n, v in zip(pencil.variable_names, np.ravel(z), strict=True)
+        )
         raise ModelError(
             f"{pencil.system.name}: the {pencil.coordinates} matrices are not finite at "
             f"{at}: the task map or contact Jacobian is singular there (a stretched knee?); "
-            f"choose another configuration")
+            f"choose another configuration"
+        )
 
 
 def _finite(val, what: str) -> float:
@@ -252,12 +258,15 @@ def resolve_stance(stance) -> Stance | ConstrainedStance | None:
         return Stance(tuple(s.strip() for s in stance.split("+") if s.strip()))
     if isinstance(stance, Sequence):
         return Stance(tuple(stance))
-    raise TypeError(f"stance must be a contact name, a Stance or a ConstrainedStance, got "
-                    f"{type(stance).__name__}")
+    raise TypeError(
+        f"stance must be a contact name, a Stance or a ConstrainedStance, got "
+        f"{type(stance).__name__}"
+    )
 
 
-def modal_pencil(system: HybridSystem, *, task: str | None = None, stance=None,
-                 with_gravity: bool = False) -> ModalPencil:
+def modal_pencil(
+    system: HybridSystem, *, task: str | None = None, stance=None, with_gravity: bool = False
+) -> ModalPencil:
     """The :class:`ModalPencil` of ``system`` in joint coordinates (default), in the task
     coordinates ``task`` (a name of ``mechanics.task`` or ``mechanics.points``) or in the
     constrained stance ``stance`` (contact name(s), :class:`Stance` or
@@ -265,8 +274,10 @@ def modal_pencil(system: HybridSystem, *, task: str | None = None, stance=None,
     if not isinstance(system, HybridSystem):
         raise TypeError(f"expected a HybridSystem, got {type(system).__name__}")
     if system.mechanics is None:
-        raise ModelError(f"{system.name} has no Mechanics (mass matrix and potentials); "
-                         f"modal analysis needs a model built with b.mechanics(...)")
+        raise ModelError(
+            f"{system.name} has no Mechanics (mass matrix and potentials); "
+            f"modal analysis needs a model built with b.mechanics(...)"
+        )
     if task is not None and stance is not None:
         raise ModelError("give task coordinates or a stance, not both")
     return _build(system, task, resolve_stance(stance), bool(with_gravity))
@@ -281,33 +292,59 @@ def _build(system: HybridSystem, task, stance, with_gravity: bool) -> ModalPenci
     rest_index = tuple(i for i, n in enumerate(system.state_names) if n not in used)
     rest = ca.vertcat(*(system.x[i] for i in rest_index)) if rest_index else ca.SX(0, 1)
     M, K = ca.SX(mech.mass_matrix), mech.stiffness_matrix(with_gravity=with_gravity)
-    common = dict(system=system, rest=rest, rest_index=rest_index, q_names=q_names,
-                  with_gravity=with_gravity)
+    common = dict(
+        system=system, rest=rest, rest_index=rest_index, q_names=q_names, with_gravity=with_gravity
+    )
     if task is None and stance is None:
-        return ModalPencil(coordinates="joint", variables=q, variable_names=q_names,
-                           component_names=q_names, M=M, K=K, **common)
+        return ModalPencil(
+            coordinates="joint",
+            variables=q,
+            variable_names=q_names,
+            component_names=q_names,
+            M=M,
+            K=K,
+            **common,
+        )
     if task is not None:
         f = _task_map(system, task)
         if f.numel() != mech.nq:
             raise ModelError(
                 f"{system.name}: task map {task!r} has {f.numel()} components but q has "
                 f"{mech.nq}; task-space modes need a square map (use a stance for a "
-                f"free-floating model)")
+                f"free-floating model)"
+            )
         J = ca.jacobian(f, q)
         Ji = ca.inv(J) if mech.nq <= 3 else ca.solve(J, ca.SX.eye(mech.nq))
         names = TASK_COMPONENTS.get(task, tuple(_component_names(task, f.numel())))
-        return ModalPencil(coordinates=f"task:{task}", variables=q, variable_names=q_names,
-                           component_names=names, M=Ji.T @ M @ Ji, K=Ji.T @ K @ Ji,
-                           task_map=f, **common)
-    st = stance if isinstance(stance, ConstrainedStance) else \
-        ConstrainedStance.from_contacts(system, stance)
+        return ModalPencil(
+            coordinates=f"task:{task}",
+            variables=q,
+            variable_names=q_names,
+            component_names=names,
+            M=Ji.T @ M @ Ji,
+            K=Ji.T @ K @ Ji,
+            task_map=f,
+            **common,
+        )
+    st = (
+        stance
+        if isinstance(stance, ConstrainedStance)
+        else ConstrainedStance.from_contacts(system, stance)
+    )
     Mbar, Kbar = st.pencil(M, K)
     d_names = tuple(f"d{i + 1}" for i in range(st.d.numel()))
     base_names = tuple(q_names[i] for i in st.base)
     var_names = base_names + d_names + tuple(q_names[i] for i in st.joints)
-    return ModalPencil(coordinates=st.label, variables=st.variables(),
-                       variable_names=var_names, component_names=base_names + d_names,
-                       M=Mbar, K=Kbar, stance=st, **common)
+    return ModalPencil(
+        coordinates=st.label,
+        variables=st.variables(),
+        variable_names=var_names,
+        component_names=base_names + d_names,
+        M=Mbar,
+        K=Kbar,
+        stance=st,
+        **common,
+    )
 
 
 def _task_map(system: HybridSystem, task: str) -> ca.SX:

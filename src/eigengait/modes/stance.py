@@ -48,11 +48,11 @@ class Stance:
 
     def __post_init__(self) -> None:
         if isinstance(self.contacts, str) or not self.contacts:
-            raise TypeError(f"Stance.contacts must be a non-empty tuple of point names, got "
-                            f"{self.contacts!r}")
+            raise TypeError(
+                f"Stance.contacts must be a non-empty tuple of point names, got {self.contacts!r}"
+            )
         if isinstance(self.base, str):
-            raise TypeError(f"Stance.base must be a tuple of coordinate names, got "
-                            f"{self.base!r}")
+            raise TypeError(f"Stance.base must be a tuple of coordinate names, got {self.base!r}")
         object.__setattr__(self, "contacts", tuple(self.contacts))
         if self.base is not None:
             object.__setattr__(self, "base", tuple(self.base))
@@ -94,11 +94,14 @@ class ConstrainedStance:
     def __post_init__(self) -> None:
         nq, nb, nj, nd = self.q.numel(), len(self.base), len(self.joints), self.d.numel()
         if sorted(self.base + self.joints) != list(range(nq)):
-            raise ModelError(f"stance: base {self.base} and joints {self.joints} must split "
-                             f"the {nq} coordinates")
+            raise ModelError(
+                f"stance: base {self.base} and joints {self.joints} must split the {nq} coordinates"
+            )
         if self.phi.numel() != nj or nb + nd != nj:
-            raise ModelError(f"stance: need n_j = {nj} constraints and dim(q_b) + dim(d) = "
-                             f"n_j, got {self.phi.numel()} constraints, n_b = {nb}, n_d = {nd}")
+            raise ModelError(
+                f"stance: need n_j = {nj} constraints and dim(q_b) + dim(d) = "
+                f"n_j, got {self.phi.numel()} constraints, n_b = {nb}, n_d = {nd}"
+            )
 
     @classmethod
     def from_contacts(cls, system: HybridSystem, stance: Stance) -> ConstrainedStance:
@@ -124,27 +127,37 @@ class ConstrainedStance:
             raise ModelError(
                 f"{system.name}: {nc} pinned contact(s) give {nj} constraints, so the stance "
                 f"needs {nj} joint coordinates, but {len(joints)} remain after the base "
-                f"{[names[i] for i in base]}; choose Stance(base=...) or other contacts")
+                f"{[names[i] for i in base]}; choose Stance(base=...) or other contacts"
+            )
         nd = nj - len(base)
         if nd < 0 or nd > 2 * (nc - 1):
             raise ModelError(
                 f"{system.name}: {len(base)} base coordinates and {nc} contact(s) need "
                 f"{nd} artificial coordinates d, but only {2 * (nc - 1)} relative contact "
-                f"components can be relaxed")
+                f"components can be relaxed"
+            )
         d = ca.SX.sym("d", nd)
         anchor = ca.SX.sym("anchor", nj)
         pts = [ca.SX(mech.points[c]) for c in stance.contacts]
         rows = [pts[0] - anchor[0:2]]
         k = 0
         for i, p in enumerate(pts[1:], start=1):
-            rel = p - pts[0] - (anchor[2 * i:2 * i + 2] - anchor[0:2])
+            rel = p - pts[0] - (anchor[2 * i : 2 * i + 2] - anchor[0:2])
             comps = []
             for c in range(2):
                 comps.append(rel[c] - d[k] if k < nd else rel[c])
                 k += 1
             rows.append(ca.vertcat(*comps))
-        return cls(ca.SX(mech.q), base, joints, d, ca.vertcat(*rows), anchor,
-                   ca.vertcat(*pts), stance.label)
+        return cls(
+            ca.SX(mech.q),
+            base,
+            joints,
+            d,
+            ca.vertcat(*rows),
+            anchor,
+            ca.vertcat(*pts),
+            stance.label,
+        )
 
     # -- Appendix A ------------------------------------------------------------------------
     @property
@@ -185,8 +198,9 @@ class ConstrainedStance:
         return ca.vertcat(*(q[i] for i in self.base), self.d, *(q[i] for i in self.joints))
 
 
-def appendix_a_blocks(M: ca.SX, K_jj: ca.SX, P_b: ca.SX, P_d: ca.SX,
-                      base: Sequence[int], joints: Sequence[int]) -> tuple[ca.SX, ca.SX]:
+def appendix_a_blocks(
+    M: ca.SX, K_jj: ca.SX, P_b: ca.SX, P_d: ca.SX, base: Sequence[int], joints: Sequence[int]
+) -> tuple[ca.SX, ca.SX]:
     """``(Mbar, Kbar)`` from the block formulas of Appendix A as printed.
 
     ``M`` is the free-floating inertia (nq x nq), ``K_jj`` the joint stiffness

@@ -32,8 +32,11 @@ def full_map(pm) -> ca.Function:
     shifted = x
     for tr in pm.translations:  # translate back: the reference coordinate as at the start
         shifted = shifted - (shifted[tr.reference] - x0[tr.reference]) * ca.DM(tr.vector)
-    return ca.Function(f"{sys_.name}_poincare", [x0, p, u],
-                       [shifted, T, reached, ca.vertcat(*evs), ca.vertcat(*tms), x])
+    return ca.Function(
+        f"{sys_.name}_poincare",
+        [x0, p, u],
+        [shifted, T, reached, ca.vertcat(*evs), ca.vertcat(*tms), x],
+    )
 
 
 def structural_jacobian(pm, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -46,8 +49,9 @@ def structural_jacobian(pm, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     xs, ps, us = f.mx_in()
     xf, _, reached = f(xs, ps, us)[:3]
     with QuietEventNotice():
-        jac = ca.Function("full_jac", [xs, ps, us],
-                          [ca.jacobian(xf, xs), ca.jacobian(xf, ps), reached])
+        jac = ca.Function(
+            "full_jac", [xs, ps, us], [ca.jacobian(xf, xs), ca.jacobian(xf, ps), reached]
+        )
     Jx, Jp, _ = (np.array(v, dtype=float) for v in jac(x0, pm.params, pm.inputs))
     rng = np.random.default_rng(12345)
     n = pm.params.size
@@ -59,15 +63,13 @@ def structural_jacobian(pm, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if hit.item() < 0.5 or not (np.all(np.isfinite(Jx1)) and np.all(np.isfinite(Jp1))):
         return np.abs(Jx), np.abs(Jp)
     s0, s1 = max(1.0, np.abs(Jx).max()), max(1.0, np.abs(Jx1).max())
-    return (np.maximum(np.abs(Jx), np.abs(Jx1) * s0 / s1),
-            np.maximum(np.abs(Jp), np.abs(Jp1)))
+    return (np.maximum(np.abs(Jx), np.abs(Jx1) * s0 / s1), np.maximum(np.abs(Jp), np.abs(Jp1)))
 
 
 def full_jacobian(pm) -> ca.Function:
     xs, ps, us = pm._full.mx_in()
     with QuietEventNotice():
-        return ca.Function("full_jac", [xs, ps, us],
-                           [ca.jacobian(pm._full(xs, ps, us)[0], xs)])
+        return ca.Function("full_jac", [xs, ps, us], [ca.jacobian(pm._full(xs, ps, us)[0], xs)])
 
 
 def _embedding(pm):
@@ -88,12 +90,16 @@ def _embedding(pm):
 def return_map(pm) -> ca.Function:
     z, p, u, b, bf, x0 = _embedding(pm)
     xs, T, reached, ev, te, xf = pm._full(x0, p, u)
-    inner = ca.Function("inner", [z, p, u, b, bf],
-                        [xs[list(pm.reduction.kept)], xs, T, reached, ev, te, xf])
-    fn = ca.Function(f"{pm.system.name}_return", [z, p, u, b],
-                     inner(z, p, u, b, b[list(pm.reduction.fixed)]),
-                     ["z", "p", "u", "b"], ["zf", "xs", "T", "reached", "events",
-                                            "event_times", "xf"])
+    inner = ca.Function(
+        "inner", [z, p, u, b, bf], [xs[list(pm.reduction.kept)], xs, T, reached, ev, te, xf]
+    )
+    fn = ca.Function(
+        f"{pm.system.name}_return",
+        [z, p, u, b],
+        inner(z, p, u, b, b[list(pm.reduction.fixed)]),
+        ["z", "p", "u", "b"],
+        ["zf", "xs", "T", "reached", "events", "event_times", "xf"],
+    )
     return compile_function(fn) if pm.compiled else fn
 
 
@@ -113,11 +119,24 @@ def return_jacobian(pm, with_params: bool) -> ca.Function:
             outs = [zf, T, J[:nz, :], J[nz, :].T, reached]
         else:  # one forward sweep: (z+, T, x_fixed+) with respect to (z, p, b_fixed)
             J = ca.jacobian(ca.vertcat(y, xf[fixed]), ca.vertcat(z, p, bf))
-            Jb = J[:nz + 1, nz + npar:]
-            Cp = J[nz + 1:, nz:nz + npar]
-            outs = [zf, T, J[:nz, :nz], J[nz, :nz].T, J[:nz, nz:nz + npar],
-                    J[nz, nz:nz + npar].T, Jb[:nz, :], Jb[nz, :].T, Cp, reached]
+            Jb = J[: nz + 1, nz + npar :]
+            Cp = J[nz + 1 :, nz : nz + npar]
+            outs = [
+                zf,
+                T,
+                J[:nz, :nz],
+                J[nz, :nz].T,
+                J[:nz, nz : nz + npar],
+                J[nz, nz : nz + npar].T,
+                Jb[:nz, :],
+                Jb[nz, :].T,
+                Cp,
+                reached,
+            ]
         inner = ca.Function("inner", [z, p, u, b, bf], outs)
-        fn = ca.Function(f"{pm.system.name}_return_jac{int(with_params)}", [z, p, u, b],
-                         inner(z, p, u, b, b[fixed]))
+        fn = ca.Function(
+            f"{pm.system.name}_return_jac{int(with_params)}",
+            [z, p, u, b],
+            inner(z, p, u, b, b[fixed]),
+        )
     return compile_function(fn) if pm.compiled else fn

@@ -99,12 +99,17 @@ class Basin:
 
     def summary(self) -> dict:
         ly = self.lyapunov
-        return {"axes": list(self.axes), "samples": int(self.Z0.shape[0]),
-                "converged_fraction": self.fraction(), "fell_fraction": float(self.fell.mean()),
-                "target": self.target, "fixed_point": self.fixed_point.tolist(),
-                "lyapunov_level": None if ly is None else ly.level,
-                "lyapunov_violations": None if ly is None else ly.violations,
-                "stats": dict(self.stats)}
+        return {
+            "axes": list(self.axes),
+            "samples": int(self.Z0.shape[0]),
+            "converged_fraction": self.fraction(),
+            "fell_fraction": float(self.fell.mean()),
+            "target": self.target,
+            "fixed_point": self.fixed_point.tolist(),
+            "lyapunov_level": None if ly is None else ly.level,
+            "lyapunov_violations": None if ly is None else ly.violations,
+            "stats": dict(self.stats),
+        }
 
     def save(self, path: str | Path) -> Path:
         import json
@@ -112,22 +117,43 @@ class Basin:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         if path.suffix == ".json":
-            doc = {**self.summary(), "Z0": self.Z0.tolist(),
-                   "converged": self.converged.tolist(), "fell": self.fell.tolist(),
-                   "steps": self.steps.tolist()}
+            doc = {
+                **self.summary(),
+                "Z0": self.Z0.tolist(),
+                "converged": self.converged.tolist(),
+                "fell": self.fell.tolist(),
+                "steps": self.steps.tolist(),
+            }
             path.write_text(json.dumps(doc))
         else:
-            np.savez_compressed(path, axes=np.array(self.axes), x=self.values[0],
-                                y=self.values[1], Z0=self.Z0, converged=self.converged,
-                                fell=self.fell, steps=self.steps, fixed_point=self.fixed_point)
+            np.savez_compressed(
+                path,
+                axes=np.array(self.axes),
+                x=self.values[0],
+                y=self.values[1],
+                Z0=self.Z0,
+                converged=self.converged,
+                fell=self.fell,
+                steps=self.steps,
+                fixed_point=self.fixed_point,
+            )
         return path
 
 
-def basin_of_attraction(pmap: PoincareMap, fixed_point: FixedPoint,
-                        axes: Mapping[str, Sequence[float]], *, samples: int | None = None,
-                        n_steps: int = 50, tol: float = 1e-6, target: str = "auto",
-                        lyapunov: bool = True, lyapunov_samples: int = 400,
-                        lyapunov_weight: str = "modal", seed: int = 0) -> Basin:
+def basin_of_attraction(
+    pmap: PoincareMap,
+    fixed_point: FixedPoint,
+    axes: Mapping[str, Sequence[float]],
+    *,
+    samples: int | None = None,
+    n_steps: int = 50,
+    tol: float = 1e-6,
+    target: str = "auto",
+    lyapunov: bool = True,
+    lyapunov_samples: int = 400,
+    lyapunov_weight: str = "modal",
+    seed: int = 0,
+) -> Basin:
     """Sample the basin of ``fixed_point`` over two reduced coordinates.
 
     ``axes``: two coordinate names -> values (a grid of ``len(x) * len(y)`` starts), or,
@@ -135,8 +161,7 @@ def basin_of_attraction(pmap: PoincareMap, fixed_point: FixedPoint,
     ``lyapunov_weight``: ``"modal"`` or ``"identity"`` (see :func:`_lyapunov_matrix`).
     """
     if lyapunov_weight not in ("modal", "identity"):
-        raise ModelError(f"lyapunov_weight must be 'modal' or 'identity', got "
-                         f"{lyapunov_weight!r}")
+        raise ModelError(f"lyapunov_weight must be 'modal' or 'identity', got {lyapunov_weight!r}")
     if len(axes) != 2:
         raise ModelError(f"axes must name exactly two reduced coordinates, got {list(axes)}")
     for name in axes:
@@ -168,8 +193,20 @@ def basin_of_attraction(pmap: PoincareMap, fixed_point: FixedPoint,
         ly = _lyapunov(pmap, zs, p, A, cons, Z0, lyapunov_samples, seed, lyapunov_weight)
         if ly is not None:
             n_eval += ly.samples
-    return Basin((xn, yn), (xv, yv), shape, pmap.coordinates, zs.copy(), Z0, conv, fell,
-                 steps, target, ly, {"map_evaluations": n_eval, "n_steps": n_steps})
+    return Basin(
+        (xn, yn),
+        (xv, yv),
+        shape,
+        pmap.coordinates,
+        zs.copy(),
+        Z0,
+        conv,
+        fell,
+        steps,
+        target,
+        ly,
+        {"map_evaluations": n_eval, "n_steps": n_steps},
+    )
 
 
 def _iterate(pmap, Z0, p, zs, scale, n_steps, tol, target):
@@ -207,8 +244,7 @@ def _conserved(pmap, z, p, A):
     _, hx, _ = fixes.evaluate(pmap.embed(z, p), p)
     g = hx[0] @ np.eye(pmap.system.nx)[:, list(pmap.reduction.kept)]
     _, trivial = reduce_multipliers(A, [("energy", g)])
-    return [("energy", g, fixes)] if any(t.reason == "conserved energy" for t in trivial) \
-        else []
+    return [("energy", g, fixes)] if any(t.reason == "conserved energy" for t in trivial) else []
 
 
 def _lyapunov_matrix(B: np.ndarray, weight: str) -> np.ndarray:
@@ -259,8 +295,7 @@ def _lyapunov(pmap, zs, p, A, cons, Z0, n_samples, seed, weight):
     v1 = np.where(ok, est.value(np.where(ok[:, None], Zn, zs)), np.inf)
     bad = ~(v1 < v0)
     level = float(v0[bad].min()) if bad.any() else v_big
-    return LyapunovEstimate(zs.copy(), W, C, level, n_samples, int(bad.sum()),
-                            not bad.any())
+    return LyapunovEstimate(zs.copy(), W, C, level, n_samples, int(bad.sum()), not bad.any())
 
 
 def _left_null(A, tol=1e-8):

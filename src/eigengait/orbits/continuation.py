@@ -51,11 +51,12 @@ class ContinuationOptions:
 
     def __post_init__(self) -> None:
         if not 0 < self.min_step <= self.step <= self.max_step:
-            raise ModelError(f"ContinuationOptions: need 0 < min_step <= step <= max_step, "
-                             f"got {self.min_step}, {self.step}, {self.max_step}")
+            raise ModelError(
+                f"ContinuationOptions: need 0 < min_step <= step <= max_step, "
+                f"got {self.min_step}, {self.step}, {self.max_step}"
+            )
         if self.max_points < 2:
-            raise ModelError(f"ContinuationOptions.max_points must be >= 2, got "
-                             f"{self.max_points}")
+            raise ModelError(f"ContinuationOptions.max_points must be >= 2, got {self.max_points}")
 
 
 @dataclass(frozen=True)
@@ -68,9 +69,12 @@ class Bifurcation:
     multipliers: tuple[complex, ...]
 
     def as_dict(self) -> dict:
-        return {"kind": self.kind, "index": self.index, "parameter": self.parameter,
-                "multipliers": [[float(np.real(m)), float(np.imag(m))]
-                                for m in self.multipliers]}
+        return {
+            "kind": self.kind,
+            "index": self.index,
+            "parameter": self.parameter,
+            "multipliers": [[float(np.real(m)), float(np.imag(m))] for m in self.multipliers],
+        }
 
 
 @dataclass(frozen=True)
@@ -99,15 +103,24 @@ class GaitFamily:
     stats: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
-        pairs = [[[float(m.real), float(m.imag)] for m in row if np.isfinite(m)]
-                 for row in self.multipliers]
-        return {"parameter": self.parameter, "values": self.values.tolist(),
-                "coordinates": list(self.coordinates), "fixed_points": self.Z.tolist(),
-                "periods": self.periods.tolist(), "multipliers": pairs,
-                "spectral_radius": self.spectral_radius.tolist(),
-                "stable": [bool(s) for s in self.stable],
-                "bifurcations": [b.as_dict() for b in self.bifurcations],
-                "status": self.status, "message": self.message, "stats": dict(self.stats)}
+        pairs = [
+            [[float(m.real), float(m.imag)] for m in row if np.isfinite(m)]
+            for row in self.multipliers
+        ]
+        return {
+            "parameter": self.parameter,
+            "values": self.values.tolist(),
+            "coordinates": list(self.coordinates),
+            "fixed_points": self.Z.tolist(),
+            "periods": self.periods.tolist(),
+            "multipliers": pairs,
+            "spectral_radius": self.spectral_radius.tolist(),
+            "stable": [bool(s) for s in self.stable],
+            "bifurcations": [b.as_dict() for b in self.bifurcations],
+            "status": self.status,
+            "message": self.message,
+            "stats": dict(self.stats),
+        }
 
     def save(self, path: str | Path) -> Path:
         """Write the family as ``.npz`` (arrays) or ``.json``."""
@@ -118,19 +131,34 @@ class GaitFamily:
         if path.suffix == ".json":
             path.write_text(json.dumps(self.as_dict()))
         else:
-            np.savez_compressed(path, parameter=self.parameter, values=self.values,
-                                coordinates=np.array(self.coordinates), Z=self.Z,
-                                states=self.states, params=self.params, periods=self.periods,
-                                multipliers=self.multipliers,
-                                spectral_radius=self.spectral_radius, stable=self.stable)
+            np.savez_compressed(
+                path,
+                parameter=self.parameter,
+                values=self.values,
+                coordinates=np.array(self.coordinates),
+                Z=self.Z,
+                states=self.states,
+                params=self.params,
+                periods=self.periods,
+                multipliers=self.multipliers,
+                spectral_radius=self.spectral_radius,
+                stable=self.stable,
+            )
         return path
 
 
-def continue_gait_family(pmap: PoincareMap, start: FixedPoint, parameter: str,
-                         stop: tuple[float, float], *, fix: Mapping[str, float] | None = None,
-                         free: Sequence[str] = (), direction: int = 1,
-                         options: ContinuationOptions | None = None,
-                         floquet: Mapping | None = None) -> GaitFamily:
+def continue_gait_family(
+    pmap: PoincareMap,
+    start: FixedPoint,
+    parameter: str,
+    stop: tuple[float, float],
+    *,
+    fix: Mapping[str, float] | None = None,
+    free: Sequence[str] = (),
+    direction: int = 1,
+    options: ContinuationOptions | None = None,
+    floquet: Mapping | None = None,
+) -> GaitFamily:
     """Follow the fixed point ``start`` as ``parameter`` moves inside ``stop = (lo, hi)``.
 
     ``parameter`` is a model parameter or a key of ``fix``; ``direction`` +1 starts
@@ -180,8 +208,13 @@ def continue_gait_family(pmap: PoincareMap, start: FixedPoint, parameter: str,
             dlam_fix[kfix] = -1.0 / fixes.scale[kfix]
         else:
             dlam_fix = hp[:, [names.index(parameter)]] / sc
-        top = np.hstack([jac.A - np.eye(nz), jac.B[:, :len(idx)],
-                         np.zeros((nz, 1)) if on_fix else jac.B[:, -1:]])
+        top = np.hstack(
+            [
+                jac.A - np.eye(nz),
+                jac.B[:, : len(idx)],
+                np.zeros((nz, 1)) if on_fix else jac.B[:, -1:],
+            ]
+        )
         bottom = np.hstack([hx @ E / sc, hp[:, idx] / sc, dlam_fix])
         R = np.concatenate([jac.z - z, (h - targets) / fixes.scale])
         return R, np.vstack([top, bottom]) * s, jac  # columns scaled: d/d(w/s)
@@ -194,9 +227,11 @@ def continue_gait_family(pmap: PoincareMap, start: FixedPoint, parameter: str,
 
     R, J, jac = equations(w)
     if np.abs(R).max() > 1e3 * opts.tol:
-        raise ModelError(f"continue_gait_family: start is not a fixed point of the map with "
-                         f"these conditions (residual {np.abs(R).max():.3g}); run "
-                         f"find_fixed_point with the same fix/free first")
+        raise ModelError(
+            f"continue_gait_family: start is not a fixed point of the map with "
+            f"these conditions (residual {np.abs(R).max():.3g}); run "
+            f"find_fixed_point with the same fix/free first"
+        )
     t = tangent(J, None)
     points = [(w.copy(), jac, t.copy())]
     h, status, message, n_eval = opts.step, "max_points", "", 1
@@ -211,8 +246,10 @@ def continue_gait_family(pmap: PoincareMap, start: FixedPoint, parameter: str,
                 h /= 2
                 if h < opts.min_step:
                     status = "step_too_small"
-                    message = (f"the corrector failed with step {h:.3g} < min_step at "
-                               f"{parameter} = {w_prev[-1]:.6g}")
+                    message = (
+                        f"the corrector failed with step {h:.3g} < min_step at "
+                        f"{parameter} = {w_prev[-1]:.6g}"
+                    )
                     break
         if not ok:
             break
@@ -240,23 +277,27 @@ def join_families(down: GaitFamily, up: GaitFamily) -> GaitFamily:
 
     def pad(M):
         out = np.full((M.shape[0], m), np.nan, dtype=complex)
-        out[:, :M.shape[1]] = M
+        out[:, : M.shape[1]] = M
         return out
 
     n_down = len(down.values)
     moved = tuple(dataclasses.replace(b, index=n_down - b.index) for b in down.bifurcations)
-    shifted = tuple(dataclasses.replace(b, index=b.index + n_down - 1)
-                    for b in up.bifurcations)
+    shifted = tuple(dataclasses.replace(b, index=b.index + n_down - 1) for b in up.bifurcations)
     return dataclasses.replace(
-        up, values=cat(down.values, up.values), Z=cat(down.Z, up.Z),
-        states=cat(down.states, up.states), params=cat(down.params, up.params),
+        up,
+        values=cat(down.values, up.values),
+        Z=cat(down.Z, up.Z),
+        states=cat(down.states, up.states),
+        params=cat(down.params, up.params),
         periods=cat(down.periods, up.periods),
         multipliers=cat(pad(down.multipliers), pad(up.multipliers)),
         spectral_radius=cat(down.spectral_radius, up.spectral_radius),
-        stable=cat(down.stable, up.stable), bifurcations=moved + shifted,
-        status=f"{down.status}/{up.status}", message=f"down: {down.message}; up: "
-        f"{up.message}", stats={k: down.stats.get(k, 0) + up.stats.get(k, 0)
-                                for k in up.stats})
+        stable=cat(down.stable, up.stable),
+        bifurcations=moved + shifted,
+        status=f"{down.status}/{up.status}",
+        message=f"down: {down.message}; up: {up.message}",
+        stats={k: down.stats.get(k, 0) + up.stats.get(k, 0) for k in up.stats},
+    )
 
 
 def _correct(equations, pred, t_prev, s, opts):
@@ -302,13 +343,25 @@ def _family(pmap, points, params_of, parameter, fl_kw, status, message, n_eval):
     m = max((len(mu) for mu in mus), default=0)
     M = np.full((len(points), m), np.nan, dtype=complex)
     for i, mu in enumerate(mus):
-        M[i, :len(mu)] = mu
+        M[i, : len(mu)] = mu
     values = np.array([w[-1] for w, _, _ in points])
     bifs = _detect(values, np.array(tl), mus)
-    return GaitFamily(parameter, values, pmap.coordinates, np.array(Z), np.array(states),
-                      np.array(P), np.array(T), M, np.array(rho), np.array(stable),
-                      tuple(bifs), status, message,
-                      {"points": len(points), "map_jacobians": n_eval})
+    return GaitFamily(
+        parameter,
+        values,
+        pmap.coordinates,
+        np.array(Z),
+        np.array(states),
+        np.array(P),
+        np.array(T),
+        M,
+        np.array(rho),
+        np.array(stable),
+        tuple(bifs),
+        status,
+        message,
+        {"points": len(points), "map_jacobians": n_eval},
+    )
 
 
 def _detect(values, tlam, mus, deadband: float = 1e-6) -> list[Bifurcation]:

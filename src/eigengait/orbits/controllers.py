@@ -25,10 +25,16 @@ from eigengait.errors import ModelError, unknown_name
 from eigengait.model.hybrid import HybridSystem, Parameter, Transition
 
 
-def swing_leg_retraction(system: HybridSystem, *, rate: float = 0.0,
-                         angle: str = "alpha0", clock_event: str = "apex",
-                         touchdown: str = "touchdown", clock: str = "t_apex",
-                         rate_name: str = "omega_r") -> HybridSystem:
+def swing_leg_retraction(
+    system: HybridSystem,
+    *,
+    rate: float = 0.0,
+    angle: str = "alpha0",
+    clock_event: str = "apex",
+    touchdown: str = "touchdown",
+    clock: str = "t_apex",
+    rate_name: str = "omega_r",
+) -> HybridSystem:
     """``system`` with the angle of attack ``angle`` replaced by
     ``angle + rate_name * clock`` in the ``touchdown`` guard and reset and in every
     output, the clock reset at ``clock_event``.
@@ -56,25 +62,43 @@ def swing_leg_retraction(system: HybridSystem, *, rate: float = 0.0,
         return ca.substitute(expr, a, law)
 
     x = ca.vertcat(system.x, tc)
-    modes = {name: dataclasses.replace(m, flow=ca.vertcat(m.flow, 1),
-                                       outputs={k: sub(v) for k, v in m.outputs.items()})
-             for name, m in system.modes.items()}
+    modes = {
+        name: dataclasses.replace(
+            m, flow=ca.vertcat(m.flow, 1), outputs={k: sub(v) for k, v in m.outputs.items()}
+        )
+        for name, m in system.modes.items()
+    }
     transitions = []
     for tr in system.transitions:
         guard, reset = tr.guard, tr.reset
         if tr.name == touchdown:
             guard, reset = sub(guard), sub(reset)
         clock_after = ca.SX(0) if tr.name == clock_event else tc
-        transitions.append(Transition(tr.name, tr.source, tr.target, guard, tr.direction,
-                                      ca.vertcat(reset, clock_after)))
+        transitions.append(
+            Transition(
+                tr.name, tr.source, tr.target, guard, tr.direction, ca.vertcat(reset, clock_after)
+            )
+        )
     return dataclasses.replace(
-        system, name=f"{system.name}_retraction", x=x, p=ca.vertcat(system.p, om),
+        system,
+        name=f"{system.name}_retraction",
+        x=x,
+        p=ca.vertcat(system.p, om),
         state_names=(*system.state_names, clock),
-        parameters=(*system.parameters, Parameter(
-            rate_name, float(rate), "rad/s", "swing-leg retraction rate (angle of attack "
-            "increases by omega_r per second after the apex)")),
-        modes=modes, transitions=tuple(transitions),
+        parameters=(
+            *system.parameters,
+            Parameter(
+                rate_name,
+                float(rate),
+                "rad/s",
+                "swing-leg retraction rate (angle of attack "
+                "increases by omega_r per second after the apex)",
+            ),
+        ),
+        modes=modes,
+        transitions=tuple(transitions),
         outputs={k: sub(v) for k, v in system.outputs.items()},
         default_state=(*system.default_state, 0.0),
         state_units=(*system.state_units, "s") if system.state_units else (),
-        description=f"{system.description} (with swing-leg retraction)")
+        description=f"{system.description} (with swing-leg retraction)",
+    )

@@ -70,12 +70,19 @@ class Floquet:
 
     def as_dict(self) -> dict:
         pairs = lambda v: [[float(np.real(m)), float(np.imag(m))] for m in v]  # noqa: E731
-        return {"multipliers": pairs(self.multipliers), "nontrivial": pairs(self.nontrivial),
-                "trivial": [{"value": pairs([t.value])[0], "reason": t.reason}
-                            for t in (*self.trivial, *self.dropped)],
-                "spectral_radius": self.spectral_radius, "stable": self.stable,
-                "classification": self.classification, "instability": self.instability,
-                "coordinates": list(self.coordinates)}
+        return {
+            "multipliers": pairs(self.multipliers),
+            "nontrivial": pairs(self.nontrivial),
+            "trivial": [
+                {"value": pairs([t.value])[0], "reason": t.reason}
+                for t in (*self.trivial, *self.dropped)
+            ],
+            "spectral_radius": self.spectral_radius,
+            "stable": self.stable,
+            "classification": self.classification,
+            "instability": self.instability,
+            "coordinates": list(self.coordinates),
+        }
 
 
 def classify(nontrivial: np.ndarray, margin: float = 1e-6) -> tuple[bool, str, str | None]:
@@ -97,12 +104,19 @@ def classify(nontrivial: np.ndarray, margin: float = 1e-6) -> tuple[bool, str, s
     return False, "unstable", kind
 
 
-def floquet_multipliers(pmap: PoincareMap, point, params=None, *,
-                        jacobian: np.ndarray | None = None,
-                        conserved: Sequence[str] | None = None,
-                        symmetries: Sequence[Mapping[str, float] | np.ndarray] = (),
-                        families: int = 0, zero_tol: float = 1e-8,
-                        conserved_tol: float = 1e-6, margin: float = 1e-6) -> Floquet:
+def floquet_multipliers(
+    pmap: PoincareMap,
+    point,
+    params=None,
+    *,
+    jacobian: np.ndarray | None = None,
+    conserved: Sequence[str] | None = None,
+    symmetries: Sequence[Mapping[str, float] | np.ndarray] = (),
+    families: int = 0,
+    zero_tol: float = 1e-8,
+    conserved_tol: float = 1e-6,
+    margin: float = 1e-6,
+) -> Floquet:
     """Floquet multipliers of the fixed point ``point`` of ``pmap``.
 
     Parameters
@@ -134,21 +148,34 @@ def floquet_multipliers(pmap: PoincareMap, point, params=None, *,
     grads = _conserved_gradients(pmap, z, p, conserved)
     state = pmap.system.as_dict("state", pmap.embed(z, p))
     V = [_generator(pmap, v(state) if callable(v) else v) for v in symmetries]
-    mu, trivial = reduce_multipliers(A, grads, V, families=families, zero_tol=zero_tol,
-                                     conserved_tol=conserved_tol)
+    mu, trivial = reduce_multipliers(
+        A, grads, V, families=families, zero_tol=zero_tol, conserved_tol=conserved_tol
+    )
     mu = _sorted(mu)
     stable, cls, kind = classify(mu, margin)
     return Floquet(
-        multipliers=_sorted(np.linalg.eigvals(A)), nontrivial=mu, trivial=tuple(trivial),
-        dropped=_dropped_multipliers(pmap, z, p), spectral_radius=float(
-            np.abs(mu).max(initial=0.0)), stable=stable, classification=cls,
-        instability=kind, jacobian=A, coordinates=pmap.coordinates)
+        multipliers=_sorted(np.linalg.eigvals(A)),
+        nontrivial=mu,
+        trivial=tuple(trivial),
+        dropped=_dropped_multipliers(pmap, z, p),
+        spectral_radius=float(np.abs(mu).max(initial=0.0)),
+        stable=stable,
+        classification=cls,
+        instability=kind,
+        jacobian=A,
+        coordinates=pmap.coordinates,
+    )
 
 
-def reduce_multipliers(A: np.ndarray, conserved: Sequence[tuple[str, np.ndarray]] = (),
-                       symmetries: Sequence[np.ndarray] = (), *, families: int = 0,
-                       zero_tol: float = 1e-8, conserved_tol: float = 1e-6
-                       ) -> tuple[np.ndarray, list[TrivialMultiplier]]:
+def reduce_multipliers(
+    A: np.ndarray,
+    conserved: Sequence[tuple[str, np.ndarray]] = (),
+    symmetries: Sequence[np.ndarray] = (),
+    *,
+    families: int = 0,
+    zero_tol: float = 1e-8,
+    conserved_tol: float = 1e-6,
+) -> tuple[np.ndarray, list[TrivialMultiplier]]:
     """Non-trivial multipliers of ``A`` (n, n) and the trivial ones (module docstring).
 
     ``conserved``: ``(name, gradient (n,))`` candidates, kept only if conserved by ``A``;
@@ -172,14 +199,15 @@ def reduce_multipliers(A: np.ndarray, conserved: Sequence[tuple[str, np.ndarray]
         if zero.size == 0:
             break
         for _ in zero:
-            trivial.append(TrivialMultiplier(0.0, "dimension lost at the section or in "
-                                              "contact"))
+            trivial.append(TrivialMultiplier(0.0, "dimension lost at the section or in contact"))
         W2 = null_space(U[:, zero].T)
         W, B = W @ W2, W2.T @ B @ W2
     for v in symmetries:
         if np.linalg.norm(A @ v - v) > 1e-6 * max(1.0, np.linalg.norm(v)) * normA:
-            raise ModelError(f"symmetry {v} is not a right eigenvector of the map with "
-                             f"multiplier 1 (|A v - v| = {np.linalg.norm(A @ v - v):.3g})")
+            raise ModelError(
+                f"symmetry {v} is not a right eigenvector of the map with "
+                f"multiplier 1 (|A v - v| = {np.linalg.norm(A @ v - v):.3g})"
+            )
         trivial.append(TrivialMultiplier(1.0, "symmetry of the model"))
     if len(symmetries) and B.size:
         Q = null_space((W.T @ np.array(symmetries).T).T)
@@ -213,17 +241,26 @@ def monodromy_matrix(pmap: PoincareMap, fixed_point: FixedPoint) -> Monodromy:
     Jacobian of the time-``T`` flow map, which has the multiplier 1 along the flow
     ``f(x)`` besides those of the Poincare map; ``flow_residual = |M f - f| / |f|``."""
     if any(o is not None for o in pmap._overrides):
-        raise ModelError("monodromy_matrix: per-step parameters are not supported (the "
-                         "time-T map has one parameter set)")
+        raise ModelError(
+            "monodromy_matrix: per-step parameters are not supported (the "
+            "time-T map has one parameter set)"
+        )
     sys_, p, u = pmap.system, fixed_point.params, pmap.inputs
     T = fixed_point.period
     ret = pmap.evaluate(fixed_point.z, p)
     t0 = 0.5 * (ret.event_times[0] if ret.event_times.size else T)
-    half = simulate(sys_, fixed_point.state, params=p, inputs=u, mode=pmap.mode,
-                    t_final=t0, options=pmap.options, dense=False)
+    half = simulate(
+        sys_,
+        fixed_point.state,
+        params=p,
+        inputs=u,
+        mode=pmap.mode,
+        t_final=t0,
+        options=pmap.options,
+        dense=False,
+    )
     n_ev = pmap.max_events * pmap.steps + 2
-    fm = FlowMap(sys_, t_final=T, mode=half.final_mode, max_events=n_ev,
-                 options=pmap.options)
+    fm = FlowMap(sys_, t_final=T, mode=half.final_mode, max_events=n_ev, options=pmap.options)
     x = half.final_state
     M = fm.jacobian(x, p, u)[2]
     scale = max(1.0, float(np.abs(M).max()))
@@ -240,8 +277,9 @@ def monodromy_matrix(pmap: PoincareMap, fixed_point: FixedPoint) -> Monodromy:
     f = np.array(sys_.flow_function(half.final_mode)(t0, x, p, u), dtype=float).ravel()
     fk = f[kept]
     res = float(np.linalg.norm(Mk @ fk - fk) / max(np.linalg.norm(fk), 1e-300))
-    return Monodromy(Mk, tuple(sys_.state_names[i] for i in kept), x,
-                     _sorted(np.linalg.eigvals(Mk)), res)
+    return Monodromy(
+        Mk, tuple(sys_.state_names[i] for i in kept), x, _sorted(np.linalg.eigvals(Mk)), res
+    )
 
 
 def _point(pmap, point, params):
@@ -249,8 +287,9 @@ def _point(pmap, point, params):
         return point.z.copy(), pmap.param_vector(point.params if params is None else params)
     z = np.asarray(point, dtype=float).ravel()
     if z.size != pmap.nz:
-        raise ModelError(f"point must have {pmap.nz} entries {list(pmap.coordinates)}, got "
-                         f"{z.size}")
+        raise ModelError(
+            f"point must have {pmap.nz} entries {list(pmap.coordinates)}, got {z.size}"
+        )
     return z, pmap.param_vector(params)
 
 
@@ -284,19 +323,24 @@ def _generator(pmap, v) -> np.ndarray:
 
 def _dropped_multipliers(pmap, z, p) -> tuple[TrivialMultiplier, ...]:
     red = pmap.reduction
-    out = [TrivialMultiplier(0.0, f"{pmap.system.state_names[j]}: fixed by the section")
-           for j in red.fixed]
+    out = [
+        TrivialMultiplier(0.0, f"{pmap.system.state_names[j]}: fixed by the section")
+        for j in red.fixed
+    ]
     if red.slaved:
         DP = pmap.full_jacobian(pmap.embed(z, p), p)
         D = list(red.slaved)
         block = DP[np.ix_(D, D)]
         diag = np.diag(block)
         eig = np.linalg.eigvals(block)
-        if np.allclose(np.sort_complex(eig), np.sort_complex(diag.astype(complex)),
-                       atol=1e-8):
-            out += [TrivialMultiplier(complex(d), f"{pmap.system.state_names[j]}: "
-                                      f"{red.reasons[pmap.system.state_names[j]]}")
-                    for j, d in zip(D, diag, strict=True)]
+        if np.allclose(np.sort_complex(eig), np.sort_complex(diag.astype(complex)), atol=1e-8):
+            out += [
+                TrivialMultiplier(
+                    complex(d),
+                    f"{pmap.system.state_names[j]}: {red.reasons[pmap.system.state_names[j]]}",
+                )
+                for j, d in zip(D, diag, strict=True)
+            ]
         else:
             out += [TrivialMultiplier(complex(e), "dropped coordinates") for e in eig]
     return tuple(out)

@@ -50,8 +50,9 @@ class NewtonOptions:
         if self.max_iter < 1:
             raise ModelError(f"NewtonOptions.max_iter must be >= 1, got {self.max_iter}")
         if self.jacobian not in ("exact", "fd"):
-            raise ModelError(f"NewtonOptions.jacobian must be 'exact' or 'fd', got "
-                             f"{self.jacobian!r}")
+            raise ModelError(
+                f"NewtonOptions.jacobian must be 'exact' or 'fd', got {self.jacobian!r}"
+            )
         if not 0 < self.min_step <= 1:
             raise ModelError(f"NewtonOptions.min_step must be in (0, 1], got {self.min_step}")
 
@@ -94,12 +95,18 @@ class FixedPoint:
         return {n: float(v) for n, v in zip(self.parameter_names, self.params, strict=True)}
 
     def as_dict(self) -> dict:
-        return {"fixed_point": dict(zip(self.coordinates, map(float, self.z), strict=True)),
-                "state": self.state_dict(), "free_params": dict(self.free),
-                "period": self.period, "events": list(self.events),
-                "residual": self.residual, "iterations": self.iterations,
-                "status": self.status, "message": self.message,
-                "jacobian": self.jacobian.tolist()}
+        return {
+            "fixed_point": dict(zip(self.coordinates, map(float, self.z), strict=True)),
+            "state": self.state_dict(),
+            "free_params": dict(self.free),
+            "period": self.period,
+            "events": list(self.events),
+            "residual": self.residual,
+            "iterations": self.iterations,
+            "status": self.status,
+            "message": self.message,
+            "jacobian": self.jacobian.tolist(),
+        }
 
 
 class FixConditions:
@@ -118,11 +125,13 @@ class FixConditions:
                 out = sys_.modes[pmap.mode].outputs.get(name, sys_.outputs.get(name))
                 exprs.append(ca.substitute(out, sys_.t, 0))
             else:
-                raise unknown_name("state or output", name,
-                                   [*sys_.state_names, *sys_.output_names(pmap.mode)])
+                raise unknown_name(
+                    "state or output", name, [*sys_.state_names, *sys_.output_names(pmap.mode)]
+                )
         h = ca.vertcat(*exprs) if exprs else ca.SX(0, 1)
-        self._fn = ca.Function("fix", [sys_.x, sys_.p, sys_.u],
-                               [h, ca.jacobian(h, sys_.x), ca.jacobian(h, sys_.p)])
+        self._fn = ca.Function(
+            "fix", [sys_.x, sys_.p, sys_.u], [h, ca.jacobian(h, sys_.x), ca.jacobian(h, sys_.p)]
+        )
         self._u = pmap.inputs
         self.scale = np.maximum(1.0, np.abs(self.targets))
 
@@ -141,13 +150,22 @@ class FixConditions:
             return np.zeros((0, len(self))), np.zeros((0, len(self), X.shape[1]))
         h, hx, _ = self._fn.map(n)(X.T, P.T, np.tile(self._u.reshape(-1, 1), (1, n)))
         m, nx = len(self), X.shape[1]
-        return (np.array(h, dtype=float).T.reshape(n, m),
-                np.array(hx, dtype=float).reshape(m, n, nx).transpose(1, 0, 2))
+        return (
+            np.array(h, dtype=float).T.reshape(n, m),
+            np.array(hx, dtype=float).reshape(m, n, nx).transpose(1, 0, 2),
+        )
 
 
-def find_fixed_point(pmap: PoincareMap, guess=None, *, params=None, free: Sequence[str] = (),
-                     fix: Mapping[str, float] | None = None,
-                     options: NewtonOptions | None = None, throw: bool = True) -> FixedPoint:
+def find_fixed_point(
+    pmap: PoincareMap,
+    guess=None,
+    *,
+    params=None,
+    free: Sequence[str] = (),
+    fix: Mapping[str, float] | None = None,
+    options: NewtonOptions | None = None,
+    throw: bool = True,
+) -> FixedPoint:
     """A fixed point ``P(z) = z`` of ``pmap`` by damped Gauss-Newton (see module doc).
 
     Parameters
@@ -174,8 +192,9 @@ def find_fixed_point(pmap: PoincareMap, guess=None, *, params=None, free: Sequen
         fall, with the event named, or ``"section_not_reached"``), or no convergence.
     """
     opts = options or NewtonOptions()
-    p0 = pmap.param_vector(guess.params if isinstance(guess, FixedPoint) and params is None
-                           else params)
+    p0 = pmap.param_vector(
+        guess.params if isinstance(guess, FixedPoint) and params is None else params
+    )
     z0 = initial_z(pmap, guess)
     names = pmap.system.parameter_names
     for f in free:
@@ -201,8 +220,12 @@ def find_fixed_point(pmap: PoincareMap, guess=None, *, params=None, free: Sequen
         h, hx, hp = fixes.evaluate(x, p)
         E = np.eye(pmap.system.nx)[:, list(pmap.reduction.kept)]
         R = np.concatenate([jac.z - z, (h - fixes.targets) / fixes.scale])
-        J = np.block([[jac.A - np.eye(nz), jac.B],
-                      [(hx @ E) / fixes.scale[:, None], hp[:, idx] / fixes.scale[:, None]]])
+        J = np.block(
+            [
+                [jac.A - np.eye(nz), jac.B],
+                [(hx @ E) / fixes.scale[:, None], hp[:, idx] / fixes.scale[:, None]],
+            ]
+        )
         return R, J, jac
 
     w = np.concatenate([z0, p0[idx]])
@@ -231,9 +254,10 @@ def find_fixed_point(pmap: PoincareMap, guess=None, *, params=None, free: Sequen
             lam /= 2
         if not accepted:
             status = "line_search_failed"
-            message = (f"Newton step {it} could not reduce the residual {res:.3g} (step "
-                       f"halved to {lam:.3g})" + (f"; last trial failed: {last_err}"
-                                                  if last_err else ""))
+            message = (
+                f"Newton step {it} could not reduce the residual {res:.3g} (step "
+                f"halved to {lam:.3g})" + (f"; last trial failed: {last_err}" if last_err else "")
+            )
             break
         history.append(float(np.abs(R).max()))
         if history[-1] < best[0]:
@@ -242,16 +266,22 @@ def find_fixed_point(pmap: PoincareMap, guess=None, *, params=None, free: Sequen
         if float(np.abs(R).max()) <= opts.tol:
             status = "converged"
         else:
-            message = (f"no convergence in {opts.max_iter} iterations (residual "
-                       f"{np.abs(R).max():.3g} > tol {opts.tol:g})")
+            message = (
+                f"no convergence in {opts.max_iter} iterations (residual "
+                f"{np.abs(R).max():.3g} > tol {opts.tol:g})"
+            )
     if status == "converged":
         best = (float(np.abs(R).max()), w, jac)
         message = f"converged in {it} iterations (residual {best[0]:.3g})"
     fp = _fixed_point(pmap, best, params_of(best[1]), free, it, status, message, history)
     if status != "converged" and throw:
-        raise OrbitError(f"{pmap.system.name}: fixed point not found: {message}; best "
-                         f"iterate z = {np.array2string(fp.z, precision=8)} "
-                         f"({', '.join(fp.coordinates)})", status="not_converged", partial=fp)
+        raise OrbitError(
+            f"{pmap.system.name}: fixed point not found: {message}; best "
+            f"iterate z = {np.array2string(fp.z, precision=8)} "
+            f"({', '.join(fp.coordinates)})",
+            status="not_converged",
+            partial=fp,
+        )
     return fp
 
 
@@ -270,19 +300,31 @@ def initial_z(pmap: PoincareMap, guess) -> np.ndarray:
         return pmap.reduce(x)
     z = np.asarray(guess, dtype=float).ravel()
     if z.size != pmap.nz:
-        raise ModelError(f"guess must have {pmap.nz} entries {list(pmap.coordinates)}, got "
-                         f"{z.size}")
+        raise ModelError(
+            f"guess must have {pmap.nz} entries {list(pmap.coordinates)}, got {z.size}"
+        )
     return z
 
 
 def _fixed_point(pmap, best, p, free, it, status, message, history) -> FixedPoint:
     res, w, jac = best
-    z = w[:pmap.nz]
+    z = w[: pmap.nz]
     ret = pmap.evaluate(z, p, throw=False)
     sys_ = pmap.system
     return FixedPoint(
-        z=z.copy(), coordinates=pmap.coordinates, state=pmap.embed(z, p),
-        state_names=sys_.state_names, params=p.copy(), parameter_names=sys_.parameter_names,
+        z=z.copy(),
+        coordinates=pmap.coordinates,
+        state=pmap.embed(z, p),
+        state_names=sys_.state_names,
+        params=p.copy(),
+        parameter_names=sys_.parameter_names,
         free={f: float(p[sys_.parameter_names.index(f)]) for f in free},
-        period=ret.period, events=ret.events, jacobian=jac.A.copy(), residual=float(res),
-        iterations=it, status=status, message=message, history=tuple(history))
+        period=ret.period,
+        events=ret.events,
+        jacobian=jac.A.copy(),
+        residual=float(res),
+        iterations=it,
+        status=status,
+        message=message,
+        history=tuple(history),
+    )

@@ -75,15 +75,25 @@ class PoincareMap:
         keeps its start value.
     """
 
-    def __init__(self, system: HybridSystem, section: str | Hyperplane = "apex", *,
-                 guess: Mapping[str, float] | Sequence[float] | None = None,
-                 coordinates: Sequence[str] | None = None,
-                 params: Mapping[str, float] | None = None,
-                 inputs: Mapping[str, float] | None = None, mode: str | None = None,
-                 steps: int = 1, step_params: Sequence[Mapping[str, float]] | None = None,
-                 max_events: int | None = None, t_max: float = 20.0,
-                 options: SimOptions | None = None, compile: bool = False,
-                 translations: bool = True, zero_tol: float = 1e-8) -> None:
+    def __init__(
+        self,
+        system: HybridSystem,
+        section: str | Hyperplane = "apex",
+        *,
+        guess: Mapping[str, float] | Sequence[float] | None = None,
+        coordinates: Sequence[str] | None = None,
+        params: Mapping[str, float] | None = None,
+        inputs: Mapping[str, float] | None = None,
+        mode: str | None = None,
+        steps: int = 1,
+        step_params: Sequence[Mapping[str, float]] | None = None,
+        max_events: int | None = None,
+        t_max: float = 20.0,
+        options: SimOptions | None = None,
+        compile: bool = False,
+        translations: bool = True,
+        zero_tol: float = 1e-8,
+    ) -> None:
         if not isinstance(system, HybridSystem):
             raise TypeError(f"expected a HybridSystem, got {type(system).__name__}")
         if not (isinstance(steps, int) and steps >= 1):
@@ -98,25 +108,37 @@ class PoincareMap:
         self.inputs = sys_.input_vector(inputs)
         self._overrides = self._step_overrides(step_params)
         x_guess = _state_vector(sys_, guess)
-        self.translations = (translation_symmetries(sys_, x_guess, self.params, self.inputs)
-                             if translations else [])
+        self.translations = (
+            translation_symmetries(sys_, x_guess, self.params, self.inputs) if translations else []
+        )
         x_sec, counts = self._probe(x_guess)
         self.max_events = int(max_events) if max_events else max(counts) + 2
-        self.flowmap = FlowMap(sys_, until=event, mode=start, max_events=self.max_events,
-                               t_max=self.t_max, options=self.options)
+        self.flowmap = FlowMap(
+            sys_,
+            until=event,
+            mode=start,
+            max_events=self.max_events,
+            t_max=self.t_max,
+            options=self.options,
+        )
         self._full = _functions.full_map(self)
         DP, DPp = _functions.structural_jacobian(self, x_guess)
         names = sys_.state_names
         refs = [t.reference for t in self.translations]
-        red = (infer_reduction(DP, names, zero_tol=zero_tol, references=refs)
-               if coordinates is None
-               else explicit_reduction(DP, names, coordinates, zero_tol=zero_tol))
+        red = (
+            infer_reduction(DP, names, zero_tol=zero_tol, references=refs)
+            if coordinates is None
+            else explicit_reduction(DP, names, coordinates, zero_tol=zero_tol)
+        )
         self.reduction: Reduction = red
         self.base = x_guess.copy()
         self.base[list(red.fixed)] = x_sec[list(red.fixed)]
         scale = max(1.0, float(np.abs(DPp).max())) if DPp.size else 1.0
-        self._section_moves = bool(red.fixed) and DPp.size > 0 and bool(
-            (np.abs(DPp[list(red.fixed)]) > zero_tol * scale).any())
+        self._section_moves = (
+            bool(red.fixed)
+            and DPp.size > 0
+            and bool((np.abs(DPp[list(red.fixed)]) > zero_tol * scale).any())
+        )
         self._base_cache: dict[bytes, np.ndarray] = {}
 
     # -- names and coordinates -------------------------------------------------------------
@@ -154,8 +176,10 @@ class PoincareMap:
             return p
         p = np.asarray(params, dtype=float).ravel()
         if p.size != self.system.np:
-            raise ModelError(f"params must have {self.system.np} entries "
-                             f"{list(self.system.parameter_names)}, got {p.size}")
+            raise ModelError(
+                f"params must have {self.system.np} entries "
+                f"{list(self.system.parameter_names)}, got {p.size}"
+            )
         return p
 
     def reduce(self, x) -> np.ndarray:
@@ -211,8 +235,10 @@ class PoincareMap:
         z = _check_z(z, self.nz)
         wrt = tuple(wrt)
         idx = self._param_indices(wrt)
-        out = [np.array(v, dtype=float) for v in
-               self._call(self._jac_fn(bool(idx)), z, p, self.base_state(p))]
+        out = [
+            np.array(v, dtype=float)
+            for v in self._call(self._jac_fn(bool(idx)), z, p, self.base_state(p))
+        ]
         if out[-1].item() < 0.5:
             ev = self.evaluate(z, p, throw=False)
             raise OrbitError(ev.message, status=ev.status)
@@ -235,8 +261,9 @@ class PoincareMap:
     def _full_jac_fn(self) -> ca.Function:
         return _functions.full_jacobian(self)
 
-    def jacobian_fd(self, z, params=None, *, wrt: Sequence[str] = (), h: float = 1e-4
-                    ) -> ReturnJacobian:
+    def jacobian_fd(
+        self, z, params=None, *, wrt: Sequence[str] = (), h: float = 1e-4
+    ) -> ReturnJacobian:
         """Fourth-order central finite differences of the map, step ``h max(1, |z_i|)``
         (for checking :meth:`jacobian`)."""
         p = self.param_vector(params)
@@ -277,8 +304,11 @@ class PoincareMap:
         if Z.shape[0] == 0:
             return np.zeros((0, self.nz)), np.zeros(0), np.zeros(0, dtype=bool)
         out = self._mapped(self._map_fn, Z.shape[0])(Z.T, P.T, self._U(Z.shape[0]), B.T)
-        return (np.array(out[0], dtype=float).T, np.array(out[2], dtype=float).ravel(),
-                np.array(out[3], dtype=float).ravel() > 0.5)
+        return (
+            np.array(out[0], dtype=float).T,
+            np.array(out[2], dtype=float).ravel(),
+            np.array(out[3], dtype=float).ravel() > 0.5,
+        )
 
     def batch_jacobian(self, Z, P=None):
         """Exact Jacobians of many points: ``(Z+ (N, nz), T (N,), A (N, nz, nz),
@@ -286,13 +316,22 @@ class PoincareMap:
         Z, P, B = self._batch_args(Z, P)
         n, nz = Z.shape
         if n == 0:
-            return (np.zeros((0, nz)), np.zeros(0), np.zeros((0, nz, nz)), np.zeros((0, nz)),
-                    np.zeros(0, dtype=bool))
+            return (
+                np.zeros((0, nz)),
+                np.zeros(0),
+                np.zeros((0, nz, nz)),
+                np.zeros((0, nz)),
+                np.zeros(0, dtype=bool),
+            )
         out = self._mapped(self._jac_fn(False), n)(Z.T, P.T, self._U(n), B.T)
         A = np.array(out[2], dtype=float).reshape(nz, n, nz).transpose(1, 0, 2)
-        return (np.array(out[0], dtype=float).T, np.array(out[1], dtype=float).ravel(), A,
-                np.array(out[3], dtype=float).T.reshape(n, nz),
-                np.array(out[4], dtype=float).ravel() > 0.5)
+        return (
+            np.array(out[0], dtype=float).T,
+            np.array(out[1], dtype=float).ravel(),
+            A,
+            np.array(out[3], dtype=float).T.reshape(n, nz),
+            np.array(out[4], dtype=float).ravel() > 0.5,
+        )
 
     # -- construction helpers --------------------------------------------------------------
     def _step_overrides(self, step_params):
@@ -300,8 +339,9 @@ class PoincareMap:
             return [None] * self.steps
         step_params = list(step_params)
         if len(step_params) != self.steps:
-            raise ModelError(f"step_params must have one mapping per step ({self.steps}), "
-                             f"got {len(step_params)}")
+            raise ModelError(
+                f"step_params must have one mapping per step ({self.steps}), got {len(step_params)}"
+            )
         out = []
         names = self.system.parameter_names
         for over in step_params:
@@ -326,19 +366,31 @@ class PoincareMap:
         for k in range(self.steps):
             p = self._step_p(self.params, k)
             try:
-                traj = simulate(self.system, x, params=p, inputs=self.inputs, mode=self.mode,
-                                until=self.event, t_max=self.t_max, options=self.options,
-                                dense=False)
+                traj = simulate(
+                    self.system,
+                    x,
+                    params=p,
+                    inputs=self.inputs,
+                    mode=self.mode,
+                    until=self.event,
+                    t_max=self.t_max,
+                    options=self.options,
+                    dense=False,
+                )
             except SimulationError as err:
-                raise OrbitError(f"{self.system.name}: from the guess, the section "
-                                 f"{self._section_name()} was not reached: {err}",
-                                 status="section_not_reached") from None
+                raise OrbitError(
+                    f"{self.system.name}: from the guess, the section "
+                    f"{self._section_name()} was not reached: {err}",
+                    status="section_not_reached",
+                ) from None
             if traj.status == "terminated":
                 last = traj.events[-1]
                 raise OrbitError(
                     f"{self.system.name}: the guess falls: the run ended at the terminal event "
                     f"{last.name!r} (t = {last.time:.4g} s, mode {last.source!r}) before "
-                    f"reaching the section {self._section_name()}", status="terminated")
+                    f"reaching the section {self._section_name()}",
+                    status="terminated",
+                )
             counts.append(len(traj.events))
             x = traj.final_state
         return x, counts
@@ -361,8 +413,10 @@ class PoincareMap:
             return fn(z, p, self.inputs, b)
         except RuntimeError as err:
             msg = str(err).strip().splitlines()[-1] if str(err).strip() else repr(err)
-            raise OrbitError(f"{self.system.name}: the integrator failed in the return map "
-                             f"({msg})", status="integrator_failed") from None
+            raise OrbitError(
+                f"{self.system.name}: the integrator failed in the return map ({msg})",
+                status="integrator_failed",
+            ) from None
 
     def _U(self, n):
         return np.tile(self.inputs.reshape(-1, 1), (1, n))
@@ -370,19 +424,22 @@ class PoincareMap:
     def _batch_args(self, Z, P):
         Z = np.atleast_2d(np.asarray(Z, dtype=float))
         if Z.shape[1] != self.nz:
-            raise ModelError(f"Z must have {self.nz} columns {list(self.coordinates)}, got "
-                             f"shape {Z.shape}")
+            raise ModelError(
+                f"Z must have {self.nz} columns {list(self.coordinates)}, got shape {Z.shape}"
+            )
         n = Z.shape[0]
-        P = np.tile(self.params, (n, 1)) if P is None else np.atleast_2d(
-            np.asarray(P, dtype=float))
+        P = np.tile(self.params, (n, 1)) if P is None else np.atleast_2d(np.asarray(P, dtype=float))
         if P.shape == (1, self.system.np):
             P = np.tile(P, (n, 1))
         if P.shape != (n, self.system.np):
             raise ModelError(f"P must have shape ({n}, {self.system.np}), got {P.shape}")
         if not (np.all(np.isfinite(Z)) and np.all(np.isfinite(P))):
             raise ModelError("Z and P must be finite")
-        B = np.array([self.base_state(row) for row in P]) if self._section_moves else \
-            np.tile(self.base, (n, 1))
+        B = (
+            np.array([self.base_state(row) for row in P])
+            if self._section_moves
+            else np.tile(self.base, (n, 1))
+        )
         return Z, P, B
 
     def _param_indices(self, wrt) -> list[int]:
@@ -404,18 +461,22 @@ class PoincareMap:
 
     def _failure(self, ev, te, z) -> tuple[str, str]:
         names, times = self._event_log(ev, te)
-        where = f"from z = {np.array2string(np.asarray(z), precision=6)} " \
-                f"({', '.join(self.coordinates)})"
+        where = (
+            f"from z = {np.array2string(np.asarray(z), precision=6)} "
+            f"({', '.join(self.coordinates)})"
+        )
         taken = [round(float(i)) for i in ev if i >= 0]
         if taken and self.system.transitions[taken[-1]].target is None:
             return "terminated", (
                 f"{self.system.name}: the run {where} ended at the terminal event "
                 f"{names[-1]!r} (t = {times[-1]:.4g} s) before reaching the section "
-                f"{self._section_name()}")
+                f"{self._section_name()}"
+            )
         return "section_not_reached", (
             f"{self.system.name}: the section {self._section_name()} was not reached {where} "
             f"within t_max = {self.t_max:g} s and {self.max_events} events per step (events "
-            f"taken: {list(names) or 'none'})")
+            f"taken: {list(names) or 'none'})"
+        )
 
 
 def _state_vector(system: HybridSystem, guess) -> np.ndarray:
@@ -423,8 +484,9 @@ def _state_vector(system: HybridSystem, guess) -> np.ndarray:
         return system.state_vector(guess)
     x = np.asarray(guess, dtype=float).ravel()
     if x.size != system.nx:
-        raise ModelError(f"guess must have {system.nx} entries {list(system.state_names)}, "
-                         f"got {x.size}")
+        raise ModelError(
+            f"guess must have {system.nx} entries {list(system.state_names)}, got {x.size}"
+        )
     if not np.all(np.isfinite(x)):
         raise ModelError("guess contains NaN or infinite values")
     return x

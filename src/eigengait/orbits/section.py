@@ -68,8 +68,9 @@ class Hyperplane:
         if not self.normal:
             raise ModelError("Hyperplane: normal must name at least one state, got {}")
         if self.direction not in ("falling", "rising"):
-            raise ModelError(f"Hyperplane: direction must be 'falling' or 'rising', got "
-                             f"{self.direction!r}")
+            raise ModelError(
+                f"Hyperplane: direction must be 'falling' or 'rising', got {self.direction!r}"
+            )
         if not np.isfinite(self.offset):
             raise ModelError(f"Hyperplane: offset must be finite, got {self.offset}")
 
@@ -78,8 +79,9 @@ class Hyperplane:
         return f"{terms} = {self.offset:g} ({self.direction})"
 
 
-def resolve_section(system: HybridSystem, section: str | Hyperplane,
-                    mode: str | None = None) -> tuple[HybridSystem, str, str]:
+def resolve_section(
+    system: HybridSystem, section: str | Hyperplane, mode: str | None = None
+) -> tuple[HybridSystem, str, str]:
     """``(system, event name, start mode)`` of a section.
 
     For an event section the start mode is the target mode of the event (it must be unique
@@ -96,27 +98,35 @@ def resolve_section(system: HybridSystem, section: str | Hyperplane,
             normal += float(weight) * system.x[system.state_names.index(name)]
         if SECTION_EVENT in system.event_names:
             raise ModelError(f"{system.name} already has an event named {SECTION_EVENT!r}")
-        tr = Transition(SECTION_EVENT, start, start, normal - float(section.offset),
-                        section.direction, system.x)
+        tr = Transition(
+            SECTION_EVENT, start, start, normal - float(section.offset), section.direction, system.x
+        )
         augmented = dataclasses.replace(system, transitions=(*system.transitions, tr))
         return augmented, SECTION_EVENT, start
     if not isinstance(section, str):
-        raise TypeError(f"section must be an event name or a Hyperplane, got "
-                        f"{type(section).__name__}")
+        raise TypeError(
+            f"section must be an event name or a Hyperplane, got {type(section).__name__}"
+        )
     idx = system.events_named(section)
     targets = {system.transitions[i].target for i in idx}
     if None in targets:
-        raise ModelError(f"{system.name}: the event {section!r} ends the run (no target mode) "
-                         f"and cannot be a Poincare section")
+        raise ModelError(
+            f"{system.name}: the event {section!r} ends the run (no target mode) "
+            f"and cannot be a Poincare section"
+        )
     if mode is not None:
         system.mode_index(mode)
         if mode not in targets:
-            raise ModelError(f"{system.name}: the event {section!r} never enters mode {mode!r} "
-                             f"(it enters {sorted(targets)})")
+            raise ModelError(
+                f"{system.name}: the event {section!r} never enters mode {mode!r} "
+                f"(it enters {sorted(targets)})"
+            )
         return system, section, mode
     if len(targets) > 1:
-        raise ModelError(f"{system.name}: the event {section!r} enters several modes "
-                         f"{sorted(targets)}; choose the start mode with mode=")
+        raise ModelError(
+            f"{system.name}: the event {section!r} enters several modes "
+            f"{sorted(targets)}; choose the start mode with mode="
+        )
     return system, section, targets.pop()
 
 
@@ -128,18 +138,23 @@ class Translation:
     vector: np.ndarray
 
 
-def translation_symmetries(system: HybridSystem, x: np.ndarray, p: np.ndarray,
-                           u: np.ndarray, *, tol: float = 1e-9) -> list[Translation]:
+def translation_symmetries(
+    system: HybridSystem, x: np.ndarray, p: np.ndarray, u: np.ndarray, *, tol: float = 1e-9
+) -> list[Translation]:
     """Directions ``v`` with ``J_f v = 0`` in every mode, ``J_g v = 0`` for every guard and
     ``J_r v = v`` for every reset, evaluated at ``x`` and at a perturbed state (so a
     coincidence at one point does not count); returned in reduced row-echelon form."""
-    rows = [*(m.flow for m in system.modes.values()), *(tr.guard for tr in system.transitions),
-            *(tr.reset - system.x for tr in system.transitions)]
+    rows = [
+        *(m.flow for m in system.modes.values()),
+        *(tr.guard for tr in system.transitions),
+        *(tr.reset - system.x for tr in system.transitions),
+    ]
     if not rows:
         return []
     expr = ca.vertcat(*rows)
-    fn = ca.Function("symmetry_test", [system.t, system.x, system.p, system.u],
-                     [ca.jacobian(expr, system.x)])
+    fn = ca.Function(
+        "symmetry_test", [system.t, system.x, system.p, system.u], [ca.jacobian(expr, system.x)]
+    )
     rng = np.random.default_rng(7)
     x1 = x + 0.05 * rng.standard_normal(x.size) * np.maximum(1.0, np.abs(x))
     mats = []
@@ -200,8 +215,9 @@ class Reduction:
     reasons: Mapping[str, str]
 
 
-def infer_reduction(DP: np.ndarray, names: Sequence[str], *, zero_tol: float = 1e-8,
-                    references: Sequence[int] = ()) -> Reduction:
+def infer_reduction(
+    DP: np.ndarray, names: Sequence[str], *, zero_tol: float = 1e-8, references: Sequence[int] = ()
+) -> Reduction:
     """Reduced coordinates from the full-state Jacobian ``DP`` (nx, nx) of the return map
     (translated back along its symmetries, whose ``references`` are dropped first; see the
     module docstring for the two rules)."""
@@ -223,22 +239,30 @@ def infer_reduction(DP: np.ndarray, names: Sequence[str], *, zero_tol: float = 1
                 slaved.append(j)
                 changed = True
     if not kept:
-        raise ModelError("every coordinate of the return map is fixed by the section or "
-                         "slaved to the others; choose coordinates= explicitly")
+        raise ModelError(
+            "every coordinate of the return map is fixed by the section or "
+            "slaved to the others; choose coordinates= explicitly"
+        )
     reasons = {names[j]: "fixed by the section" for j in fixed}
     for j in slaved:
         if j in refs:
-            reasons[names[j]] = ("non-periodic (cyclic): reference of a translation symmetry, "
-                                 "the map is translated back along it")
+            reasons[names[j]] = (
+                "non-periodic (cyclic): reference of a translation symmetry, "
+                "the map is translated back along it"
+            )
             continue
         cyc = abs(DP[j, j] - 1.0) <= 1e-6 * scale
-        reasons[names[j]] = ("non-periodic (cyclic): the map does not depend on it" if cyc
-                             else "overwritten during the step (the map does not depend on it)")
+        reasons[names[j]] = (
+            "non-periodic (cyclic): the map does not depend on it"
+            if cyc
+            else "overwritten during the step (the map does not depend on it)"
+        )
     return Reduction(tuple(kept), tuple(fixed), tuple(slaved), reasons)
 
 
-def explicit_reduction(DP: np.ndarray, names: Sequence[str], coordinates: Sequence[str],
-                       *, zero_tol: float = 1e-8) -> Reduction:
+def explicit_reduction(
+    DP: np.ndarray, names: Sequence[str], coordinates: Sequence[str], *, zero_tol: float = 1e-8
+) -> Reduction:
     """The reduction for coordinates the user chose; dropped coordinates with a zero row
     in ``DP`` are held at the section value, the others at the guess."""
     kept = []

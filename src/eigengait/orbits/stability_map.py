@@ -32,8 +32,11 @@ from eigengait.orbits.poincare import PoincareMap
 
 #: Status codes of a grid point.
 CONVERGED, NOT_CONVERGED, FAILED = 0, 1, 2
-STATUS_NAMES = {CONVERGED: "converged", NOT_CONVERGED: "not_converged",
-                FAILED: "section_not_reached_or_fell"}
+STATUS_NAMES = {
+    CONVERGED: "converged",
+    NOT_CONVERGED: "not_converged",
+    FAILED: "section_not_reached_or_fell",
+}
 
 
 @dataclass(frozen=True)
@@ -73,10 +76,16 @@ class StabilityMap:
         return float((self.stable == self.attracts)[self.found].mean())
 
     def summary(self) -> dict:
-        return {"x": self.x_name, "y": self.y_name, "shape": list(self.status.shape),
-                "found": int(self.found.sum()), "stable": int(self.stable.sum()),
-                "forward_steps": self.forward_steps, "agreement": self.agreement(),
-                "stats": dict(self.stats)}
+        return {
+            "x": self.x_name,
+            "y": self.y_name,
+            "shape": list(self.status.shape),
+            "found": int(self.found.sum()),
+            "stable": int(self.stable.sum()),
+            "forward_steps": self.forward_steps,
+            "agreement": self.agreement(),
+            "stats": dict(self.stats),
+        }
 
     def save(self, path: str | Path) -> Path:
         """``.npz`` with every array, or ``.json``."""
@@ -86,28 +95,51 @@ class StabilityMap:
         path.parent.mkdir(parents=True, exist_ok=True)
         if path.suffix == ".json":
             rho = np.where(np.isfinite(self.spectral_radius), self.spectral_radius, -1.0)
-            doc = {**self.summary(), "x_values": self.x_values.tolist(),
-                   "y_values": self.y_values.tolist(), "coordinates": list(self.coordinates),
-                   "status": self.status.tolist(), "stable": self.stable.tolist(),
-                   "spectral_radius": rho.tolist(), "attracts": self.attracts.tolist(),
-                   "status_names": STATUS_NAMES}
+            doc = {
+                **self.summary(),
+                "x_values": self.x_values.tolist(),
+                "y_values": self.y_values.tolist(),
+                "coordinates": list(self.coordinates),
+                "status": self.status.tolist(),
+                "stable": self.stable.tolist(),
+                "spectral_radius": rho.tolist(),
+                "attracts": self.attracts.tolist(),
+                "status_names": STATUS_NAMES,
+            }
             path.write_text(json.dumps(doc))
         else:
             np.savez_compressed(
-                path, x_name=self.x_name, x_values=self.x_values, y_name=self.y_name,
-                y_values=self.y_values, coordinates=np.array(self.coordinates),
-                status=self.status, stable=self.stable, spectral_radius=self.spectral_radius,
-                multipliers=self.multipliers, Z=self.Z, periods=self.periods,
-                attracts=self.attracts)
+                path,
+                x_name=self.x_name,
+                x_values=self.x_values,
+                y_name=self.y_name,
+                y_values=self.y_values,
+                coordinates=np.array(self.coordinates),
+                status=self.status,
+                stable=self.stable,
+                spectral_radius=self.spectral_radius,
+                multipliers=self.multipliers,
+                Z=self.Z,
+                periods=self.periods,
+                attracts=self.attracts,
+            )
         return path
 
 
-def stability_map(pmap: PoincareMap, x: tuple[str, Sequence[float]],
-                  y: tuple[str, Sequence[float]], *, guess=None,
-                  fix: Mapping[str, float] | None = None, params=None,
-                  options: NewtonOptions | None = None, forward_steps: int = 0,
-                  perturbation: float = 1e-4, conserved: Sequence[str] | None = None,
-                  margin: float = 1e-6) -> StabilityMap:
+def stability_map(
+    pmap: PoincareMap,
+    x: tuple[str, Sequence[float]],
+    y: tuple[str, Sequence[float]],
+    *,
+    guess=None,
+    fix: Mapping[str, float] | None = None,
+    params=None,
+    options: NewtonOptions | None = None,
+    forward_steps: int = 0,
+    perturbation: float = 1e-4,
+    conserved: Sequence[str] | None = None,
+    margin: float = 1e-6,
+) -> StabilityMap:
     """Fixed points and their stability over the grid ``x[1] x y[1]``.
 
     ``x = ("k", values)``, ``y = ("alpha0", values)``: parameter names or keys of
@@ -142,14 +174,25 @@ def stability_map(pmap: PoincareMap, x: tuple[str, Sequence[float]],
     m, mus, rho, stable = _multipliers(pmap, fixes, Z, P, A, status, conserved, margin)
     attracts = np.zeros(n, dtype=bool)
     if forward_steps > 0:
-        attracts = _forward(pmap, fixes, Z, P, A, status, conserved, forward_steps,
-                            perturbation)
+        attracts = _forward(pmap, fixes, Z, P, A, status, conserved, forward_steps, perturbation)
         stats["forward_map_evaluations"] = forward_steps * int((status == CONVERGED).sum())
     shape = X.shape
-    return StabilityMap(xn, xv, yn, yv, pmap.coordinates, status.reshape(shape),
-                        stable.reshape(shape), rho.reshape(shape),
-                        mus.reshape(*shape, m), Z.reshape(*shape, pmap.nz),
-                        T.reshape(shape), attracts.reshape(shape), forward_steps, stats)
+    return StabilityMap(
+        xn,
+        xv,
+        yn,
+        yv,
+        pmap.coordinates,
+        status.reshape(shape),
+        stable.reshape(shape),
+        rho.reshape(shape),
+        mus.reshape(*shape, m),
+        Z.reshape(*shape, pmap.nz),
+        T.reshape(shape),
+        attracts.reshape(shape),
+        forward_steps,
+        stats,
+    )
 
 
 def _residuals(pmap, fixes, Z, Zn, P, V):
@@ -194,8 +237,11 @@ def _batched_newton(pmap, fixes, Z, P, V, opts):
         idx, R, Ai, res = idx[~done], R[~done], Ai[~done], res[~done]
         if idx.size == 0:
             break
-        Jfix = (fixes.batch(_embed_rows(pmap, Z[idx], P[idx]), P[idx])[1] @ E
-                / fixes.scale[:, None]) if len(fixes) else np.zeros((idx.size, 0, nz))
+        Jfix = (
+            (fixes.batch(_embed_rows(pmap, Z[idx], P[idx]), P[idx])[1] @ E / fixes.scale[:, None])
+            if len(fixes)
+            else np.zeros((idx.size, 0, nz))
+        )
         J = np.concatenate([Ai - np.eye(nz), Jfix], axis=1)
         JT = J.transpose(0, 2, 1)
         step = -np.linalg.solve(JT @ J + 1e-14 * np.eye(nz), (JT @ R[..., None]))[..., 0]
@@ -206,8 +252,9 @@ def _batched_newton(pmap, fixes, Z, P, V, opts):
             trial = Z[idx[k]] + lam[k, None] * step[k]
             Zt, _, okt = pmap.batch(trial, P[idx[k]])
             stats["map_evaluations"] += k.size
-            Rt = np.where(okt[:, None], _residuals(pmap, fixes, trial, Zt, P[idx[k]],
-                                                   V[idx[k]]), np.inf)
+            Rt = np.where(
+                okt[:, None], _residuals(pmap, fixes, trial, Zt, P[idx[k]], V[idx[k]]), np.inf
+            )
             better = np.abs(Rt).max(axis=1) < res[k]
             Z[idx[k[better]]] = trial[better]
             pending[k[better]] = False
@@ -243,7 +290,7 @@ def _multipliers(pmap, fixes, Z, P, A, status, conserved, margin):
     rho = np.full(n, np.nan)
     stable = np.zeros(n, dtype=bool)
     for i, mu in results.items():
-        mus[i, :len(mu)] = mu
+        mus[i, : len(mu)] = mu
         rho[i] = float(np.abs(mu).max(initial=0.0))
         stable[i] = classify(mu, margin)[0]
     return m, mus, rho, stable

@@ -50,8 +50,6 @@ def module(name: str):
     return importlib.import_module(_REGISTRY[name])
 
 
-
-
 def get(name: str, **options) -> HybridSystem:
     """Build the zoo model ``name`` (options are model-specific, e.g. ``ground="rigid"``)."""
     return module(name).build(**options)
@@ -60,8 +58,13 @@ def get(name: str, **options) -> HybridSystem:
 def info(name: str) -> ModelInfo:
     mod = module(name)
     doc = (mod.__doc__ or "").strip().splitlines()
-    return ModelInfo(name, doc[0] if doc else "", getattr(mod, "CITATION", ""),
-                     dict(getattr(mod, "REFERENCE", {})), dict(getattr(mod, "OPTIONS", {})))
+    return ModelInfo(
+        name,
+        doc[0] if doc else "",
+        getattr(mod, "CITATION", ""),
+        dict(getattr(mod, "REFERENCE", {})),
+        dict(getattr(mod, "OPTIONS", {})),
+    )
 
 
 __all__ = ["ModelInfo", "get", "info", "module", "names"]

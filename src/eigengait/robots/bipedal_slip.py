@@ -34,13 +34,16 @@ from __future__ import annotations
 
 import casadi as ca
 
-from eigengait.model.hybrid import HybridSystem, HybridSystemBuilder
+from eigengait.model.builder import HybridSystemBuilder
+from eigengait.model.hybrid import HybridSystem
 from eigengait.model.mechanics import Mechanics
 
-CITATION = ("H. Geyer, A. Seyfarth, R. Blickhan, Compliant leg behaviour explains basic "
-            "dynamics of walking and running, Proc. R. Soc. B 273 (2006); A. Seyfarth et "
-            "al., chapter in M. Diehl, K. Mombaur (eds.), Fast Motions in Biomechanics and "
-            "Robotics, Springer 2006")
+CITATION = (
+    "H. Geyer, A. Seyfarth, R. Blickhan, Compliant leg behaviour explains basic "
+    "dynamics of walking and running, Proc. R. Soc. B 273 (2006); A. Seyfarth et "
+    "al., chapter in M. Diehl, K. Mombaur (eds.), Fast Motions in Biomechanics and "
+    "Robotics, Springer 2006"
+)
 REFERENCE: dict = {}
 OPTIONS: dict = {}
 DRAWING = [["foot", "mass", "foot2"]]
@@ -48,28 +51,50 @@ DRAWING = [["foot", "mass", "foot2"]]
 #: and the system energy of an apex at 1 m and 1.1 m/s above the stance foot,
 #: ``NOMINAL_ENERGY`` (Newton to 1e-10).
 NOMINAL_ENERGY = 80.0 * (1.1**2 / 2 + 9.81)
-NOMINAL_APEX = {"x": 0.0, "y": 0.985761645, "vx": 1.19944730, "vy": 0.0, "x_foot": 0.0,
-                "x_foot2": 0.0}
+NOMINAL_APEX = {
+    "x": 0.0,
+    "y": 0.985761645,
+    "vx": 1.19944730,
+    "vy": 0.0,
+    "x_foot": 0.0,
+    "x_foot2": 0.0,
+}
 SCENARIOS = {
     # from an apex to the next apex: touchdown, double support, liftoff, apex
-    "step": dict(init={**NOMINAL_APEX, "vy": -0.01}, mode="single", until="apex", t_max=3.0,
-                 min_events=3, conservative=True),
-    "three_steps": dict(init={**NOMINAL_APEX, "vy": -0.01}, mode="single", t_final=2.0,
-                        min_events=5, conservative=True),
+    "step": dict(
+        init={**NOMINAL_APEX, "vy": -0.01},
+        mode="single",
+        until="apex",
+        t_max=3.0,
+        min_events=3,
+        conservative=True,
+    ),
+    "three_steps": dict(
+        init={**NOMINAL_APEX, "vy": -0.01},
+        mode="single",
+        t_final=2.0,
+        min_events=5,
+        conservative=True,
+    ),
 }
 
 
 def build() -> HybridSystem:
-    b = HybridSystemBuilder("bipedal_slip", description=__doc__.splitlines()[0],
-                            citation=CITATION)
-    x, y, vx, vy, f1, f2 = b.states("x y vx vy x_foot x_foot2",
-                                    defaults=tuple(NOMINAL_APEX.values()),
-                                    units=("m", "m", "m/s", "m/s", "m", "m"))
+    b = HybridSystemBuilder("bipedal_slip", description=__doc__.splitlines()[0], citation=CITATION)
+    x, y, vx, vy, f1, f2 = b.states(
+        "x y vx vy x_foot x_foot2",
+        defaults=tuple(NOMINAL_APEX.values()),
+        units=("m", "m", "m/s", "m/s", "m", "m"),
+    )
     m = b.parameter("m", 80.0, unit="kg", doc="body mass")
     k = b.parameter("k", 20000.0, unit="N/m", doc="leg stiffness (each leg)")
     l0 = b.parameter("l0", 1.0, unit="m", doc="leg rest length")
-    alpha0 = b.parameter("alpha0", 1.2217304763960306, unit="rad",
-                         doc="angle of attack of the swing leg from the horizontal")
+    alpha0 = b.parameter(
+        "alpha0",
+        1.2217304763960306,
+        unit="rad",
+        doc="angle of attack of the swing leg from the horizontal",
+    )
     g = b.parameter("g", 9.81, unit="m/s^2", doc="gravitational acceleration")
     l1 = ca.sqrt((x - f1) ** 2 + y**2)
     l2 = ca.sqrt((x - f2) ** 2 + y**2)
@@ -78,16 +103,38 @@ def build() -> HybridSystem:
     base = 0.5 * m * (vx**2 + vy**2) + m * g * y
     a1x, a1y = F1 * (x - f1) / (l1 * m), F1 * y / (l1 * m)
     a2x, a2y = F2 * (x - f2) / (l2 * m), F2 * y / (l2 * m)
-    b.mode("single", flow=[vx, vy, a1x, a1y - g, 0, 0],
-           outputs={"energy": base + U1, "F_leg1": F1, "F_leg2": ca.SX(0),
-                    "foot2_x": x + l0 * ca.cos(alpha0), "foot2_z": y - l0 * ca.sin(alpha0)})
-    b.mode("double", flow=[vx, vy, a1x + a2x, a1y + a2y - g, 0, 0],
-           outputs={"energy": base + U1 + U2, "F_leg1": F1, "F_leg2": F2,
-                    "foot2_x": f2, "foot2_z": ca.SX(0)})
-    b.transition("touchdown", "single", "double", guard=y - l0 * ca.sin(alpha0),
-                 reset={"x_foot2": x + l0 * ca.cos(alpha0)})
-    b.transition("liftoff", "double", "single", guard=l1 - l0, direction="rising",
-                 reset={"x_foot": f2})
+    b.mode(
+        "single",
+        flow=[vx, vy, a1x, a1y - g, 0, 0],
+        outputs={
+            "energy": base + U1,
+            "F_leg1": F1,
+            "F_leg2": ca.SX(0),
+            "foot2_x": x + l0 * ca.cos(alpha0),
+            "foot2_z": y - l0 * ca.sin(alpha0),
+        },
+    )
+    b.mode(
+        "double",
+        flow=[vx, vy, a1x + a2x, a1y + a2y - g, 0, 0],
+        outputs={
+            "energy": base + U1 + U2,
+            "F_leg1": F1,
+            "F_leg2": F2,
+            "foot2_x": f2,
+            "foot2_z": ca.SX(0),
+        },
+    )
+    b.transition(
+        "touchdown",
+        "single",
+        "double",
+        guard=y - l0 * ca.sin(alpha0),
+        reset={"x_foot2": x + l0 * ca.cos(alpha0)},
+    )
+    b.transition(
+        "liftoff", "double", "single", guard=l1 - l0, direction="rising", reset={"x_foot": f2}
+    )
     b.transition("apex", "single", "single", guard=vy)
     b.transition("takeoff", "single", None, guard=l1 - l0, direction="rising")
     b.transition("stumble", "double", None, guard=l2 - l0, direction="rising")
@@ -102,7 +149,14 @@ def build() -> HybridSystem:
     b.output("foot2_x", x + l0 * ca.cos(alpha0))
     b.output("foot2_z", y - l0 * ca.sin(alpha0))
     q = ca.vertcat(x, y)
-    b.mechanics(Mechanics(q=q, qd=ca.vertcat(vx, vy), mass_matrix=m * ca.SX.eye(2),
-                          elastic_potential=U1, gravity_potential=m * g * y,
-                          points={"mass": q, "foot": ca.vertcat(f1, 0)}))
+    b.mechanics(
+        Mechanics(
+            q=q,
+            qd=ca.vertcat(vx, vy),
+            mass_matrix=m * ca.SX.eye(2),
+            elastic_potential=U1,
+            gravity_potential=m * g * y,
+            points={"mass": q, "foot": ca.vertcat(f1, 0)},
+        )
+    )
     return b.build(initial_mode="single", conservative_modes=("single", "double"))

@@ -14,21 +14,22 @@ import math
 
 import casadi as ca
 
-from eigengait.model.hybrid import HybridSystem, HybridSystemBuilder
+from eigengait.model.builder import HybridSystemBuilder
+from eigengait.model.hybrid import HybridSystem
 
 CITATION = "Textbook hybrid system (e.g. Goebel, Sanfelice, Teel, Hybrid Dynamical Systems, 2012)"
 REFERENCE: dict = {}
 OPTIONS: dict = {}
 DRAWING = [["ball"]]
 SCENARIOS = {
-    "three_bounces": dict(init={"z": 1.0, "zd": 0.0}, t_final=2.2, min_events=3,
-                          conservative=False),
+    "three_bounces": dict(
+        init={"z": 1.0, "zd": 0.0}, t_final=2.2, min_events=3, conservative=False
+    ),
 }
 
 
 def build() -> HybridSystem:
-    b = HybridSystemBuilder("bouncing_ball", description=__doc__.splitlines()[0],
-                            citation=CITATION)
+    b = HybridSystemBuilder("bouncing_ball", description=__doc__.splitlines()[0], citation=CITATION)
     z, zd = b.states("z zd", defaults=(1.0, 0.0), units=("m", "m/s"))
     g = b.parameter("g", 9.81, unit="m/s^2", doc="gravitational acceleration")
     e = b.parameter("e", 0.8, doc="coefficient of restitution")

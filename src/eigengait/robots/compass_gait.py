@@ -23,43 +23,71 @@ from __future__ import annotations
 
 import casadi as ca
 
-from eigengait.model.hybrid import HybridSystem, HybridSystemBuilder
+from eigengait.model.builder import HybridSystemBuilder
+from eigengait.model.hybrid import HybridSystem
 
-CITATION = ("M. Wisse, C. G. Atkeson, D. K. Kloimwieder, Dynamic stability of a simple "
-            "biped walking system with swing leg retraction, in M. Diehl, K. Mombaur "
-            "(eds.), Fast Motions in Biomechanics and Robotics, Springer 2006")
+CITATION = (
+    "M. Wisse, C. G. Atkeson, D. K. Kloimwieder, Dynamic stability of a simple "
+    "biped walking system with swing leg retraction, in M. Diehl, K. Mombaur "
+    "(eds.), Fast Motions in Biomechanics and Robotics, Springer 2006"
+)
 REFERENCE = {
-    "nominal_theta0": {"value": 0.1534, "unit": "rad", "source": "chapter, nominal gait",
-                       "tolerance": 5e-4},
-    "nominal_thetad0": {"value": -0.1561, "unit": "rad/s", "source": "chapter, nominal gait",
-                        "tolerance": 5e-4},
-    "nominal_step_time": {"value": 3.853, "unit": "s", "source": "chapter, nominal gait",
-                          "tolerance": 5e-3},
+    "nominal_theta0": {
+        "value": 0.1534,
+        "unit": "rad",
+        "source": "chapter, nominal gait",
+        "tolerance": 5e-4,
+    },
+    "nominal_thetad0": {
+        "value": -0.1561,
+        "unit": "rad/s",
+        "source": "chapter, nominal gait",
+        "tolerance": 5e-4,
+    },
+    "nominal_step_time": {
+        "value": 3.853,
+        "unit": "s",
+        "source": "chapter, nominal gait",
+        "tolerance": 5e-3,
+    },
 }
 OPTIONS: dict = {}
 DRAWING = [["stance_foot", "hip", "swing_foot"]]
 SCENARIOS = {
-    "step": dict(init={"theta": 0.1534, "thetad": -0.1561}, until="heelstrike", t_max=10.0,
-                 min_events=1, conservative=False),
-    "three_steps": dict(init={"theta": 0.1534, "thetad": -0.1561}, t_final=11.0,
-                        min_events=2, conservative=False),
+    "step": dict(
+        init={"theta": 0.1534, "thetad": -0.1561},
+        until="heelstrike",
+        t_max=10.0,
+        min_events=1,
+        conservative=False,
+    ),
+    "three_steps": dict(
+        init={"theta": 0.1534, "thetad": -0.1561}, t_final=11.0, min_events=2, conservative=False
+    ),
 }
 
 
 def build() -> HybridSystem:
-    b = HybridSystemBuilder("compass_gait", description=__doc__.splitlines()[0],
-                            citation=CITATION)
-    theta, thetad, tau = b.states("theta thetad tau", defaults=(0.1534, -0.1561, 0.0),
-                                  units=("rad", "rad/s", "s"))
+    b = HybridSystemBuilder("compass_gait", description=__doc__.splitlines()[0], citation=CITATION)
+    theta, thetad, tau = b.states(
+        "theta thetad tau", defaults=(0.1534, -0.1561, 0.0), units=("rad", "rad/s", "s")
+    )
     gamma = b.parameter("gamma", 0.004, unit="rad", doc="slope angle")
-    phid = b.parameter("phid", 0.0, unit="rad/s",
-                       doc="swing-leg angular velocity (negative: retraction)")
+    phid = b.parameter(
+        "phid", 0.0, unit="rad/s", doc="swing-leg angular velocity (negative: retraction)"
+    )
     T_lc = b.parameter("T_lc", 3.853, unit="s", doc="time of the line's reference point")
     phi_lc = b.parameter("phi_lc", 0.3068, unit="rad", doc="swing angle at T_lc")
     phi = phi_lc + phid * (tau - T_lc)
     b.mode("step", flow=[thetad, ca.sin(theta - gamma), 1])
-    b.transition("heelstrike", "step", "step", guard=phi + 2 * theta, direction="falling",
-                 reset={"theta": -theta, "thetad": thetad * ca.cos(phi), "tau": 0})
+    b.transition(
+        "heelstrike",
+        "step",
+        "step",
+        guard=phi + 2 * theta,
+        direction="falling",
+        reset={"theta": -theta, "thetad": thetad * ca.cos(phi), "tau": 0},
+    )
     b.output("energy", 0.5 * thetad**2 + ca.cos(theta - gamma))
     b.output("phi", phi)
     # drawing in slope coordinates, stance foot at the origin

@@ -96,6 +96,7 @@ import math
 import casadi as ca
 
 from eigengait.errors import ModelError
+from eigengait.model.builder import HybridSystemBuilder
 from eigengait.model.contact import (
     compliant_ground_force,
     constrained_dynamics,
@@ -103,13 +104,15 @@ from eigengait.model.contact import (
     impact_map,
 )
 from eigengait.model.elements import series_elastic_potential, viscous_damping
-from eigengait.model.hybrid import HybridSystem, HybridSystemBuilder
+from eigengait.model.hybrid import HybridSystem
 from eigengait.model.mechanics import Mechanics
 from eigengait.model.multibody import PlanarMultibody
 
-CITATION = ("P. Stratmann, D. Lakatos, M. C. Oezparpucu, A. Albu-Schaeffer, Legged elastic "
-            "multibody systems: adjusting limit cycles to close-to-optimal energy "
-            "efficiency, IEEE Robotics and Automation Letters 2(2), 2017")
+CITATION = (
+    "P. Stratmann, D. Lakatos, M. C. Oezparpucu, A. Albu-Schaeffer, Legged elastic "
+    "multibody systems: adjusting limit cycles to close-to-optimal energy "
+    "efficiency, IEEE Robotics and Automation Letters 2(2), 2017"
+)
 
 _SEC = "Stratmann et al. 2017, section III-A1"
 _SEC_V = "Stratmann et al. 2017, section V-A1"
@@ -124,8 +127,12 @@ REFERENCE = {
     "k_g": {"value": 1e6, "unit": "N/m", "source": _SEC_V, "tolerance": 0.0},
     "d_g": {"value": 2e3, "unit": "Ns/m", "source": _SEC_V, "tolerance": 0.0},
     "mu": {"value": 1.0, "unit": "", "source": _SEC_V, "tolerance": 0.0},
-    "drop_height": {"value": 0.02, "unit": "m", "source": f"{_SEC_V} (foot above ground)",
-                    "tolerance": 0.0},
+    "drop_height": {
+        "value": 0.02,
+        "unit": "m",
+        "source": f"{_SEC_V} (foot above ground)",
+        "tolerance": 0.0,
+    },
 }
 OPTIONS = {"ground": ("rigid", "compliant")}
 DRAWING = [["hip", "knee", "foot"]]
@@ -150,24 +157,47 @@ SCENARIOS = {
     # exceed the default step limit of CasADi's erk at the zoo tests' rtol = 1e-13.)
     "flight_conservative": dict(
         init={"x_b2": 0.5, "q1": 0.3, "q2": -0.2, "x_b2d": 0.1, "q2d": 2.0},
-        params={"c": 0.0, "g": 0.0}, inputs={"theta1": 0.1, "theta2": -0.1}, mode="flight",
-        t_final=0.35, conservative=True, min_events=0, options={"ground": "rigid"},
-        fd_param_floor=1e-7),
+        params={"c": 0.0, "g": 0.0},
+        inputs={"theta1": 0.1, "theta2": -0.1},
+        mode="flight",
+        t_final=0.35,
+        conservative=True,
+        min_events=0,
+        options={"ground": "rigid"},
+        fd_param_floor=1e-7,
+    ),
     # 2 cm drop onto rigid ground without SEA damping: the spring rebound lifts the leg
     # off; touchdown, liftoff, touchdown, liftoff (the impacts dissipate).
     # fd_param_floor: parameters are as small as 2e-5 (inertias) and 1e-6 (delta_r), so the
     # zoo tests' finite differences must perturb them relatively, not by 2e-5 absolute
-    "rigid_drop": dict(init=dict(_DROP, **_SWING), params={"c": 0.0}, inputs=dict(_THETA),
-                       mode="flight", t_final=0.7, conservative=False, min_events=4,
-                       options={"ground": "rigid"}, fd_param_floor=1e-7),
+    "rigid_drop": dict(
+        init=dict(_DROP, **_SWING),
+        params={"c": 0.0},
+        inputs=dict(_THETA),
+        mode="flight",
+        t_final=0.7,
+        conservative=False,
+        min_events=4,
+        options={"ground": "rigid"},
+        fd_param_floor=1e-7,
+    ),
     # the paper's 2 cm drop (section V-A1) onto the compliant ground, through the impact
     # and 36 ms of stance. Rosenbrock for the stiff contact; the scipy cross-check uses
     # DOP853 (a few seconds), because scipy's Radau with its finite-difference Jacobian does
     # not get through even the flight at the zoo tests' rtol = 1e-12
-    "compliant_drop": dict(init=dict(_DROP, **_SWING), params={}, inputs=dict(_THETA),
-                           mode="compliant", t_final=0.1, conservative=False, min_events=0,
-                           options={"ground": "compliant"}, method="rosenbrock",
-                           reference_method="DOP853", fd_param_floor=1e-7),
+    "compliant_drop": dict(
+        init=dict(_DROP, **_SWING),
+        params={},
+        inputs=dict(_THETA),
+        mode="compliant",
+        t_final=0.1,
+        conservative=False,
+        min_events=0,
+        options={"ground": "compliant"},
+        method="rosenbrock",
+        reference_method="DOP853",
+        fd_param_floor=1e-7,
+    ),
 }
 
 
@@ -182,20 +212,22 @@ def _smoothstep_potential(delta, k, delta_r):
     ground spring (``k delta^2 / 2 - 0.15 k delta_r^2`` once ``delta >= delta_r``)."""
     s = ca.fmin(ca.fmax(delta / delta_r, 0), 1)
     ramp = k * delta_r**2 * (0.75 * s**4 - 0.4 * s**5)
-    return ca.if_else(delta > delta_r, 0.5 * k * (delta**2 - delta_r**2) + 0.35 * k * delta_r**2,
-                      ramp)
+    return ca.if_else(
+        delta > delta_r, 0.5 * k * (delta**2 - delta_r**2) + 0.35 * k * delta_r**2, ramp
+    )
 
 
 def build(ground: str = "rigid") -> HybridSystem:
     """Build the jumping leg of Stratmann et al. (2017), section III-A1, eq. (8), on the
     ``ground="rigid"`` (modes flight/stance) or ``"compliant"`` (one mode) ground."""
     if ground not in OPTIONS["ground"]:
-        raise ModelError(f"jumping_leg: ground must be one of {OPTIONS['ground']}, got "
-                         f"{ground!r}")
-    b = HybridSystemBuilder(f"jumping_leg_{ground}", description=__doc__.splitlines()[0],
-                            citation=CITATION)
-    qs = b.states("x_b1 x_b2 q1 q2", defaults=(0.0, 2 * _L + 0.02, 0.0, 0.0),
-                  units=("m", "m", "rad", "rad"))
+        raise ModelError(f"jumping_leg: ground must be one of {OPTIONS['ground']}, got {ground!r}")
+    b = HybridSystemBuilder(
+        f"jumping_leg_{ground}", description=__doc__.splitlines()[0], citation=CITATION
+    )
+    qs = b.states(
+        "x_b1 x_b2 q1 q2", defaults=(0.0, 2 * _L + 0.02, 0.0, 0.0), units=("m", "m", "rad", "rad")
+    )
     qds = b.states("x_b1d x_b2d q1d q2d", units=("m/s", "m/s", "rad/s", "rad/s"))
     x_b1, x_b2, q1, q2 = qs
     q, qd = ca.vertcat(*qs), ca.vertcat(*qds)
@@ -204,10 +236,18 @@ def build(ground: str = "rigid") -> HybridSystem:
     m_2 = b.parameter("m_2", 0.038, unit="kg", doc="shank mass")
     l_1 = b.parameter("l_1", _L, unit="m", doc="thigh length")
     l_2 = b.parameter("l_2", _L, unit="m", doc="shank length")
-    I_1 = b.parameter("I_1", 0.059 * _L**2 / 12, unit="kg m^2",
-                      doc="thigh central inertia (ASSUMED uniform rod m l^2/12)")
-    I_2 = b.parameter("I_2", 0.038 * _L**2 / 12, unit="kg m^2",
-                      doc="shank central inertia (ASSUMED uniform rod m l^2/12)")
+    I_1 = b.parameter(
+        "I_1",
+        0.059 * _L**2 / 12,
+        unit="kg m^2",
+        doc="thigh central inertia (ASSUMED uniform rod m l^2/12)",
+    )
+    I_2 = b.parameter(
+        "I_2",
+        0.038 * _L**2 / 12,
+        unit="kg m^2",
+        doc="shank central inertia (ASSUMED uniform rod m l^2/12)",
+    )
     k = b.parameter("k", 1.46, unit="Nm/rad", doc="SEA spring stiffness (both joints)")
     c = b.parameter("c", 0.0219, unit="Nms/rad", doc="SEA damping (both joints)")
     g = b.parameter("g", 9.81, unit="m/s^2", doc="gravitational acceleration")
@@ -222,11 +262,13 @@ def build(ground: str = "rigid") -> HybridSystem:
     mb.add_body("trunk", base, mass=m_t)
     mb.add_body("thigh", thigh, mass=m_1, com=(0, -l_1 / 2), inertia=I_1)
     mb.add_body("shank", shank, mass=m_2, com=(0, -l_2 / 2), inertia=I_2)
-    points = {"hip": mb.add_point("hip", base), "knee": mb.add_point("knee", knee),
-              "foot": mb.add_point("foot", shank, (0, -l_2))}
+    points = {
+        "hip": mb.add_point("hip", base),
+        "knee": mb.add_point("knee", knee),
+        "foot": mb.add_point("foot", shank, (0, -l_2)),
+    }
     M = mb.mass_matrix()
-    U_e = (series_elastic_potential(k, theta1, q1)
-           + series_elastic_potential(k, theta2, q2))
+    U_e = series_elastic_potential(k, theta1, q1) + series_elastic_potential(k, theta2, q2)
     U_g = mb.gravity_potential()
     h = mb.bias(U_e)  # C xd + dU_g/dx + dU_e/dx
     Q = ca.vertcat(0, 0, viscous_damping(c, ca.vertcat(qds[2], qds[3])))
@@ -234,10 +276,17 @@ def build(ground: str = "rigid") -> HybridSystem:
     J = ca.jacobian(foot, q)
     foot_v = J @ qd
     leg = foot - points["hip"]
-    b.mechanics(Mechanics(
-        q=q, qd=qd, mass_matrix=M, elastic_potential=U_e, gravity_potential=U_g,
-        points=points,
-        task={"polar": ca.vertcat(ca.atan2(-leg[0], -leg[1]), ca.norm_2(leg))}))
+    b.mechanics(
+        Mechanics(
+            q=q,
+            qd=qd,
+            mass_matrix=M,
+            elastic_potential=U_e,
+            gravity_potential=U_g,
+            points=points,
+            task={"polar": ca.vertcat(ca.atan2(-leg[0], -leg[1]), ca.norm_2(leg))},
+        )
+    )
 
     T = 0.5 * qd.T @ M @ qd
     energy = T + U_g + U_e
@@ -258,11 +307,20 @@ def build(ground: str = "rigid") -> HybridSystem:
         b.mode("flight", flow=[qd, qdd_flight, 0], outputs={"F_n": zero, "F_t": zero})
         # stance: foot pinned at (x_foot, 0), no slip
         qdd_st, lam = constrained_dynamics(M, h, Q, J, constraint_velocity_term(J, q, qd))
-        b.mode("stance", flow=[qd, qdd_st, 0],
-               outputs={"F_t": lam[0], "F_n": lam[1], "slip": foot[0] - x_foot})
+        b.mode(
+            "stance",
+            flow=[qd, qdd_st, 0],
+            outputs={"F_t": lam[0], "F_n": lam[1], "slip": foot[0] - x_foot},
+        )
         qd_plus = impact_map(M, J, qd)
-        b.transition("touchdown", "flight", "stance", guard=foot[1], direction="falling",
-                     reset=[x_b1, x_b2 - foot[1] - _SEAT, q1, q2, qd_plus, foot[0]])
+        b.transition(
+            "touchdown",
+            "flight",
+            "stance",
+            guard=foot[1],
+            direction="falling",
+            reset=[x_b1, x_b2 - foot[1] - _SEAT, q1, q2, qd_plus, foot[0]],
+        )
         b.transition("liftoff", "stance", "flight", guard=lam[1], direction="falling")
         b.output("energy", energy)
         b.output("slip", zero)
@@ -271,13 +329,14 @@ def build(ground: str = "rigid") -> HybridSystem:
     k_g = b.parameter("k_g", 1e6, unit="N/m", doc="ground stiffness")
     d_g = b.parameter("d_g", 2e3, unit="Ns/m", doc="ground damping")
     mu = b.parameter("mu", 1.0, doc="friction coefficient")
-    v_eps = b.parameter("v_eps", 1e-3, unit="m/s",
-                        doc="friction regularization velocity (ASSUMED)")
-    delta_r = b.parameter("delta_r", 1e-6, unit="m",
-                          doc="penetration over which the contact force ramps in (ASSUMED)")
+    v_eps = b.parameter("v_eps", 1e-3, unit="m/s", doc="friction regularization velocity (ASSUMED)")
+    delta_r = b.parameter(
+        "delta_r", 1e-6, unit="m", doc="penetration over which the contact force ramps in (ASSUMED)"
+    )
     delta = -foot[1]
-    F = compliant_ground_force(foot[1], foot_v[0], foot_v[1], k=k_g, d=d_g, mu=mu,
-                               v_eps=v_eps) * _smoothstep(delta / delta_r)
+    F = compliant_ground_force(
+        foot[1], foot_v[0], foot_v[1], k=k_g, d=d_g, mu=mu, v_eps=v_eps
+    ) * _smoothstep(delta / delta_r)
     qdd = ca.solve(M, Q - h + J.T @ F)
     b.mode("compliant", flow=[qd, qdd])
     b.output("F_t", F[0])

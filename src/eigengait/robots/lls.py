@@ -55,28 +55,53 @@ from __future__ import annotations
 
 import casadi as ca
 
-from eigengait.model.hybrid import HybridSystem, HybridSystemBuilder
+from eigengait.model.builder import HybridSystemBuilder
+from eigengait.model.hybrid import HybridSystem
 from eigengait.model.mechanics import Mechanics
 
-CITATION = ("J. Schmitt, P. Holmes, Mechanical models for insect locomotion: dynamics and "
-            "stability in the horizontal plane I, Biol. Cybern. 83 (2000); D. V. Lee, "
-            "A. Lamperski, J. Schmitt, N. J. Cowan, chapter in M. Diehl, K. Mombaur (eds.), "
-            "Fast Motions in Biomechanics and Robotics, Springer 2006")
+CITATION = (
+    "J. Schmitt, P. Holmes, Mechanical models for insect locomotion: dynamics and "
+    "stability in the horizontal plane I, Biol. Cybern. 83 (2000); D. V. Lee, "
+    "A. Lamperski, J. Schmitt, N. J. Cowan, chapter in M. Diehl, K. Mombaur (eds.), "
+    "Fast Motions in Biomechanics and Robotics, Springer 2006"
+)
 REFERENCE: dict = {}
 OPTIONS: dict = {}
 DRAWING = [["foot", "cop"], ["tail", "mass", "nose"]]
 #: Left touchdown state of the nominal gait (speed 0.225 m/s, theta = 0 at touchdown,
 #: default parameters): a fixed point of the stride map (Newton to 1e-10).
-NOMINAL_TOUCHDOWN = {"x": 0.0, "y": 0.0, "theta": 0.0, "vx": -0.0422738437, "vy": 0.2209930364,
-                     "thetad": 0.0, "foot_x": -0.00841470985, "foot_y": 0.00540302306}
+NOMINAL_TOUCHDOWN = {
+    "x": 0.0,
+    "y": 0.0,
+    "theta": 0.0,
+    "vx": -0.0422738437,
+    "vy": 0.2209930364,
+    "thetad": 0.0,
+    "foot_x": -0.00841470985,
+    "foot_y": 0.00540302306,
+}
 _FD = {"fd_step": 1e-6, "fd_param_floor": 1e-9}
 SCENARIOS = {
     # one stride (left step, right step) with a moving COP
-    "stride": dict(init={**NOMINAL_TOUCHDOWN, "thetad": 0.5}, mode="left",
-                   params={"b1": 0.001, "c1": -0.002}, until="left_touchdown", t_max=1.0,
-                   min_events=2, conservative=True, **_FD),
-    "four_steps": dict(init={**NOMINAL_TOUCHDOWN, "vx": 0.01}, mode="left", t_final=0.17,
-                       params={"b1": -0.0005}, min_events=3, conservative=True, **_FD),
+    "stride": dict(
+        init={**NOMINAL_TOUCHDOWN, "thetad": 0.5},
+        mode="left",
+        params={"b1": 0.001, "c1": -0.002},
+        until="left_touchdown",
+        t_max=1.0,
+        min_events=2,
+        conservative=True,
+        **_FD,
+    ),
+    "four_steps": dict(
+        init={**NOMINAL_TOUCHDOWN, "vx": 0.01},
+        mode="left",
+        t_final=0.17,
+        params={"b1": -0.0005},
+        min_events=3,
+        conservative=True,
+        **_FD,
+    ),
 }
 
 
@@ -99,7 +124,8 @@ def build() -> HybridSystem:
     x, y, th, vx, vy, thd, fx, fy = b.states(
         "x y theta vx vy thetad foot_x foot_y",
         defaults=tuple(NOMINAL_TOUCHDOWN.values()),
-        units=("m", "m", "rad", "m/s", "m/s", "rad/s", "m", "m"))
+        units=("m", "m", "rad", "m/s", "m/s", "rad/s", "m", "m"),
+    )
     m = b.parameter("m", 0.0025, unit="kg", doc="body mass")
     inertia = b.parameter("I", 2.04e-7, unit="kg m^2", doc="yaw inertia about the CoM")
     k = b.parameter("k", 3.0, unit="N/m", doc="leg stiffness")
@@ -124,9 +150,18 @@ def build() -> HybridSystem:
         eta = ca.norm_2(cop - foot)
         V = 0.5 * k * (eta - l0) ** 2
         grad = ca.gradient(V, q)
-        b.mode(mode, flow=[vx, vy, thd, -grad[0] / m, -grad[1] / m, -grad[2] / inertia, 0, 0],
-               outputs={"energy": kinetic + V, "phi": phi, "cop_x": cop[0], "cop_z": cop[1],
-                        "F_leg": k * (l0 - eta), "leg_length": eta})
+        b.mode(
+            mode,
+            flow=[vx, vy, thd, -grad[0] / m, -grad[1] / m, -grad[2] / inertia, 0, 0],
+            outputs={
+                "energy": kinetic + V,
+                "phi": phi,
+                "cop_x": cop[0],
+                "cop_z": cop[1],
+                "F_leg": k * (l0 - eta),
+                "leg_length": eta,
+            },
+        )
         cop_td = G + (b1 + c1 * phi_td) * e1 + s * (b2 + c2 * phi_td) * e2
         new_foot = cop_td + l0 * (ca.cos(beta0) * e1 + s * ca.sin(beta0) * e2)
         side_exprs[mode] = (eta, new_foot, V)
@@ -134,10 +169,22 @@ def build() -> HybridSystem:
     eta_r, _, _ = side_exprs["right"]
     foot_right = side_exprs["right"][1]
     foot_left = side_exprs["left"][1]
-    b.transition("right_touchdown", "left", "right", guard=eta_l - l0, direction="rising",
-                 reset={"foot_x": foot_right[0], "foot_y": foot_right[1]})
-    b.transition("left_touchdown", "right", "left", guard=eta_r - l0, direction="rising",
-                 reset={"foot_x": foot_left[0], "foot_y": foot_left[1]})
+    b.transition(
+        "right_touchdown",
+        "left",
+        "right",
+        guard=eta_l - l0,
+        direction="rising",
+        reset={"foot_x": foot_right[0], "foot_y": foot_right[1]},
+    )
+    b.transition(
+        "left_touchdown",
+        "right",
+        "left",
+        guard=eta_r - l0,
+        direction="rising",
+        reset={"foot_x": foot_left[0], "foot_y": foot_left[1]},
+    )
     b.output("energy", kinetic)
     b.output("speed", ca.sqrt(vx**2 + vy**2))
     b.output("delta", ca.atan2(-vx, vy))
@@ -149,10 +196,16 @@ def build() -> HybridSystem:
     b.output("nose_z", y + 0.004 * e1[1])
     b.output("tail_x", x - 0.004 * e1[0])
     b.output("tail_z", y - 0.004 * e1[1])
-    b.mechanics(Mechanics(q=q, qd=ca.vertcat(vx, vy, thd),
-                          mass_matrix=ca.diag(ca.vertcat(m, m, inertia)),
-                          elastic_potential=V_l, gravity_potential=ca.SX(0),
-                          points={"mass": G, "foot": foot}))
+    b.mechanics(
+        Mechanics(
+            q=q,
+            qd=ca.vertcat(vx, vy, thd),
+            mass_matrix=ca.diag(ca.vertcat(m, m, inertia)),
+            elastic_potential=V_l,
+            gravity_potential=ca.SX(0),
+            points={"mass": G, "foot": foot},
+        )
+    )
     return b.build(initial_mode="left", conservative_modes=("left", "right"))
 
 

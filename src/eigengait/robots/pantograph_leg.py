@@ -72,8 +72,9 @@ from collections.abc import Sequence
 import casadi as ca
 import numpy as np
 
+from eigengait.model.builder import HybridSystemBuilder
 from eigengait.model.elements import polynomial_spring
-from eigengait.model.hybrid import HybridSystem, HybridSystemBuilder
+from eigengait.model.hybrid import HybridSystem
 from eigengait.model.multibody import PlanarMultibody
 from eigengait.robots.two_segment_leg import CITATION, G_DEFAULT, add_pinned_stance
 
@@ -84,12 +85,10 @@ def m3_eq24(m1: float, m2: float, l1: float, l3: float) -> float:
     return (m1 * l1 + m2 * (l1 - l3)) / l3
 
 
-def inertia_sum_eq20(m1: float, m2: float, m3: float, l1: float, l3: float,
-                     I2c: float) -> float:
+def inertia_sum_eq20(m1: float, m2: float, m3: float, l1: float, l3: float, I2c: float) -> float:
     """``I1c + I3c`` of the matched family, eq. 20,
     ``(3 m1 + m2)/4 l1^2 + (2 m1 + m2)/2 l1 l3 - (3 m2 + m3)/4 l3^2 + I2c``."""
-    return ((3 * m1 + m2) / 4 * l1**2 + (2 * m1 + m2) / 2 * l1 * l3
-            - (3 * m2 + m3) / 4 * l3**2 + I2c)
+    return (3 * m1 + m2) / 4 * l1**2 + (2 * m1 + m2) / 2 * l1 * l3 - (3 * m2 + m3) / 4 * l3**2 + I2c
 
 
 def alpha_eq21(beta: float) -> float:
@@ -123,46 +122,107 @@ def section_va_parameters(case: int = 1) -> dict[str, float]:
     m3 = m3_eq24(m1, m2, l1, l3)
     I13 = inertia_sum_eq20(m1, m2, m3, l1, l3, I2c)
     alpha = alpha_eq21(beta) * (1.0 if case == 1 else 1.5)
-    return {"m_t": 0.5, "m1": m1, "m2": m2, "m3": m3, "l1": l1, "l3": l3,
-            "I1c": I13 / 2, "I2c": I2c, "I3c": I13 / 2, "k_lin": 1.75, "k_cub": 0.5,
-            "alpha": alpha, "beta": beta}
+    return {
+        "m_t": 0.5,
+        "m1": m1,
+        "m2": m2,
+        "m3": m3,
+        "l1": l1,
+        "l3": l3,
+        "I1c": I13 / 2,
+        "I2c": I2c,
+        "I3c": I13 / 2,
+        "k_lin": 1.75,
+        "k_cub": 0.5,
+        "alpha": alpha,
+        "beta": beta,
+    }
 
 
-_UNITS = {"m_t": "kg", "m1": "kg", "m2": "kg", "m3": "kg", "l1": "m", "l3": "m",
-          "I1c": "kg m^2", "I2c": "kg m^2", "I3c": "kg m^2", "k_lin": "Nm/rad",
-          "k_cub": "Nm/rad^3", "alpha": "", "beta": ""}
-_DOCS = {"m_t": "trunk mass (point mass at the hip, no rotation)", "m1": "thigh mass",
-         "m2": "shank mass", "m3": "foot mass (eq. 24)", "l1": "thigh length",
-         "l3": "foot length (shank length l2 = l1 + l3)",
-         "I1c": "thigh central inertia (eq. 20)", "I2c": "shank central inertia",
-         "I3c": "foot central inertia (eq. 20)", "k_lin": "linear spring coefficient",
-         "k_cub": "cubic spring coefficient", "alpha": "stiffness ratio of the q2 spring",
-         "beta": "knee pulley ratio r_hip / r_knee"}
+_UNITS = {
+    "m_t": "kg",
+    "m1": "kg",
+    "m2": "kg",
+    "m3": "kg",
+    "l1": "m",
+    "l3": "m",
+    "I1c": "kg m^2",
+    "I2c": "kg m^2",
+    "I3c": "kg m^2",
+    "k_lin": "Nm/rad",
+    "k_cub": "Nm/rad^3",
+    "alpha": "",
+    "beta": "",
+}
+_DOCS = {
+    "m_t": "trunk mass (point mass at the hip, no rotation)",
+    "m1": "thigh mass",
+    "m2": "shank mass",
+    "m3": "foot mass (eq. 24)",
+    "l1": "thigh length",
+    "l3": "foot length (shank length l2 = l1 + l3)",
+    "I1c": "thigh central inertia (eq. 20)",
+    "I2c": "shank central inertia",
+    "I3c": "foot central inertia (eq. 20)",
+    "k_lin": "linear spring coefficient",
+    "k_cub": "cubic spring coefficient",
+    "alpha": "stiffness ratio of the q2 spring",
+    "beta": "knee pulley ratio r_hip / r_knee",
+}
 
 Z_EQ = (0.0, math.radians(30.0))  # equilibrium in modal coordinates (polar, radial), V-A
 OPTIONS = {"case": (1, 2), "gravity": (True, False)}
 REFERENCE = {
-    "m3": {"value": 0.1, "unit": "kg", "tolerance": 1e-12,
-           "source": "eq. 24 with the values of section V-A"},
-    "I1c_plus_I3c": {"value": 3.25 / 6000, "unit": "kg m^2", "tolerance": 1e-12,
-                     "source": "eq. 20 with the values of section V-A, I2c = m2 l2^2/12"},
-    "alpha_case1": {"value": 1.0, "unit": "", "tolerance": 0.0,
-                    "source": "section V-A, alpha = beta/(2 - beta), beta = 1"},
-    "alpha_case2": {"value": 1.5, "unit": "", "tolerance": 0.0,
-                    "source": "section V-A, alpha = 1.5 beta/(2 - beta), beta = 1"},
+    "m3": {
+        "value": 0.1,
+        "unit": "kg",
+        "tolerance": 1e-12,
+        "source": "eq. 24 with the values of section V-A",
+    },
+    "I1c_plus_I3c": {
+        "value": 3.25 / 6000,
+        "unit": "kg m^2",
+        "tolerance": 1e-12,
+        "source": "eq. 20 with the values of section V-A, I2c = m2 l2^2/12",
+    },
+    "alpha_case1": {
+        "value": 1.0,
+        "unit": "",
+        "tolerance": 0.0,
+        "source": "section V-A, alpha = beta/(2 - beta), beta = 1",
+    },
+    "alpha_case2": {
+        "value": 1.5,
+        "unit": "",
+        "tolerance": 0.0,
+        "source": "section V-A, alpha = 1.5 beta/(2 - beta), beta = 1",
+    },
 }
 DRAWING = [["hip", "knee", "ankle", "foot"]]
 
 # section V-A: on the radial mode, 15 deg below the 30 deg equilibrium, z1 = 0, at rest
-_RADIAL_INIT = dict(zip(("q1", "q2"), modal_matrix_eq22(1.0) @ np.radians([0.0, 15.0]),
-                        strict=True))
+_RADIAL_INIT = dict(
+    zip(("q1", "q2"), modal_matrix_eq22(1.0) @ np.radians([0.0, 15.0]), strict=True)
+)
 # radial period about 0.33 s (case 1): ten periods, one bottom event each. fd_step: the inertias
 # are about 2e-4 kg m^2, so the default finite-difference step 2e-5 would be a 10 % change
 SCENARIOS = {
-    "va_case1": dict(init=dict(_RADIAL_INIT), t_final=3.3, conservative=True,
-                     min_events=9, options={"case": 1}, fd_step=1e-6),
-    "va_case2": dict(init=dict(_RADIAL_INIT), t_final=3.3, conservative=True,
-                     min_events=10, options={"case": 2}, fd_step=1e-6),
+    "va_case1": dict(
+        init=dict(_RADIAL_INIT),
+        t_final=3.3,
+        conservative=True,
+        min_events=9,
+        options={"case": 1},
+        fd_step=1e-6,
+    ),
+    "va_case2": dict(
+        init=dict(_RADIAL_INIT),
+        t_final=3.3,
+        conservative=True,
+        min_events=10,
+        options={"case": 2},
+        fd_step=1e-6,
+    ),
 }
 
 
@@ -173,12 +233,14 @@ def build(*, case: int = 1, gravity: bool = True) -> HybridSystem:
     if gravity not in OPTIONS["gravity"]:
         raise TypeError(f"gravity must be True or False, got {gravity!r}")
     defaults = section_va_parameters(case)
-    b = HybridSystemBuilder("pantograph_leg", description=__doc__.splitlines()[0],
-                            citation=CITATION)
+    b = HybridSystemBuilder(
+        "pantograph_leg", description=__doc__.splitlines()[0], citation=CITATION
+    )
     theta_rest = spring_rest_for_equilibrium(Z_EQ, gravity=gravity)
     q_eq = modal_matrix_eq22(defaults["beta"]) @ np.array(Z_EQ)
-    q1, q2, q1d, q2d = b.states("q1 q2 q1d q2d", defaults=(*q_eq, 0.0, 0.0),
-                                units=("rad", "rad", "rad/s", "rad/s"))
+    q1, q2, q1d, q2d = b.states(
+        "q1 q2 q1d q2d", defaults=(*q_eq, 0.0, 0.0), units=("rad", "rad", "rad/s", "rad/s")
+    )
     p = {n: b.parameter(n, v, unit=_UNITS[n], doc=_DOCS[n]) for n, v in defaults.items()}
     g = b.parameter("g", G_DEFAULT, unit="m/s^2", doc="gravity") if gravity else ca.SX(0)
     th1 = b.input("theta1", theta_rest[0], unit="rad")
@@ -190,8 +252,9 @@ def build(*, case: int = 1, gravity: bool = True) -> HybridSystem:
     spring = (p["k_lin"], p["k_cub"])
     U_e = polynomial_spring(spring, q1 - th1) + p["alpha"] * polynomial_spring(spring, q2 - th2)
     polar = ca.vertcat((1 - beta / 2) * q1 + beta / 2 * q2, L * ca.sqrt(2 * (1 + ca.cos(q3))))
-    add_pinned_stance(b, mb, U_e, g, polar=polar, modal_matrix=modal_matrix_eq22(beta),
-                      extra_outputs={"q3": q3})
+    add_pinned_stance(
+        b, mb, U_e, g, polar=polar, modal_matrix=modal_matrix_eq22(beta), extra_outputs={"q3": q3}
+    )
     return b.build(initial_mode="stance", conservative_modes=("stance",))
 
 
@@ -218,8 +281,9 @@ def _multibody(q: ca.SX, qd: ca.SX, p: dict, g) -> PlanarMultibody:
     return mb
 
 
-def spring_rest_for_equilibrium(z_eq: Sequence[float] = Z_EQ, *, gravity: bool = True,
-                                case: int = 1) -> tuple[float, float]:
+def spring_rest_for_equilibrium(
+    z_eq: Sequence[float] = Z_EQ, *, gravity: bool = True, case: int = 1
+) -> tuple[float, float]:
     """Spring rest positions ``theta`` (rad) that make ``q* = W z_eq`` (eq. 22) a static
     equilibrium of eq. (1) with the parameters of section V-A.
 
@@ -232,8 +296,9 @@ def spring_rest_for_equilibrium(z_eq: Sequence[float] = Z_EQ, *, gravity: bool =
     if gravity:
         q, qd = ca.SX.sym("q", 2), ca.SX.sym("qd", 2)
         mb = _multibody(q, qd, par, G_DEFAULT)
-        grad = np.array(ca.Function("dUg", [q], [ca.gradient(mb.gravity_potential(), q)])(
-            q_eq)).ravel()
+        grad = np.array(
+            ca.Function("dUg", [q], [ca.gradient(mb.gravity_potential(), q)])(q_eq)
+        ).ravel()
     theta = []
     for qi, gi, a in zip(q_eq, grad, (1.0, par["alpha"]), strict=True):
         roots = np.roots([par["k_cub"], 0.0, par["k_lin"], gi / a])  # U'(d) = -g_i / a

@@ -91,23 +91,31 @@ import casadi as ca
 import numpy as np
 
 from eigengait.errors import ModelError
-from eigengait.model.hybrid import HybridSystem, HybridSystemBuilder
+from eigengait.model.builder import HybridSystemBuilder
+from eigengait.model.hybrid import HybridSystem
 from eigengait.model.mechanics import Mechanics
 
-CITATION = ("D. Calzolari, C. Della Santina, A. M. Giordano, A. Schmidt, A. Albu-Schaeffer, "
-            "Embodying Quasi-Passive Modal Trotting and Pronking in a Sagittal Elastic "
-            "Quadruped, IEEE Robotics and Automation Letters 8(4), 2023")
+CITATION = (
+    "D. Calzolari, C. Della Santina, A. M. Giordano, A. Schmidt, A. Albu-Schaeffer, "
+    "Embodying Quasi-Passive Modal Trotting and Pronking in a Sagittal Elastic "
+    "Quadruped, IEEE Robotics and Automation Letters 8(4), 2023"
+)
 
 REFERENCE = {
-    "equilibrium_height": {"value": 0.17755, "unit": "m",
-                           "source": "section V-C: x_b_eq = (0, 17.76 cm, 0)",
-                           "tolerance": 1e-4},
+    "equilibrium_height": {
+        "value": 0.17755,
+        "unit": "m",
+        "source": "section V-C: x_b_eq = (0, 17.76 cm, 0)",
+        "tolerance": 1e-4,
+    },
     "equilibrium_x": {"value": 0.0, "unit": "m", "source": "section V-C", "tolerance": 1e-9},
-    "equilibrium_phi": {"value": 0.0, "unit": "rad", "source": "section V-C",
-                        "tolerance": 1e-9},
-    "swing_eigenvector": {"value": (1.0, 0.0, 0.0), "unit": "",
-                          "source": "section III-C: swing manifold tangent to v = (1, 0, 0)",
-                          "tolerance": 1e-9},
+    "equilibrium_phi": {"value": 0.0, "unit": "rad", "source": "section V-C", "tolerance": 1e-9},
+    "swing_eigenvector": {
+        "value": (1.0, 0.0, 0.0),
+        "unit": "",
+        "source": "section III-C: swing manifold tangent to v = (1, 0, 0)",
+        "tolerance": 1e-9,
+    },
 }
 
 OPTIONS = {"liftoff": ("force", "length")}
@@ -122,15 +130,31 @@ _Z_EQ = _TABLE_I["r0"] - _TABLE_I["m"] * _G / (2 * _TABLE_I["k_r"])
 
 SCENARIOS = {
     # swing mode of section III-C: released 2 cm off the equilibrium, about ten periods
-    "swing": dict(init={"x": 0.02, "z": _Z_EQ}, params={}, inputs={}, mode="double",
-                  t_final=6.5, conservative=True, min_events=0, options={}),
+    "swing": dict(
+        init={"x": 0.02, "z": _Z_EQ},
+        params={},
+        inputs={},
+        mode="double",
+        t_final=6.5,
+        conservative=True,
+        min_events=0,
+        options={},
+    ),
     # dropped from z = 0.25 m (the height of section VI-C), pitched and moving so that the
     # hind and front events are distinct: touchdowns, single and double support, liftoffs,
     # up to the next apex (a pronking Poincare section). The symmetric drop at rest has
     # simultaneous events and is not differentiable in phi; the tests run it separately.
-    "drop": dict(init={"z": 0.25, "phi": 0.05, "xd": 0.3, "zd": -0.1}, params={}, inputs={},
-                 mode="flight", until="apex", t_max=2.0, conservative=False, min_events=5,
-                 options={}),
+    "drop": dict(
+        init={"z": 0.25, "phi": 0.05, "xd": 0.3, "zd": -0.1},
+        params={},
+        inputs={},
+        mode="flight",
+        until="apex",
+        t_max=2.0,
+        conservative=False,
+        min_events=5,
+        options={},
+    ),
 }
 
 
@@ -158,33 +182,43 @@ def build(*, liftoff: str = "force") -> HybridSystem:
     ``"length"``: when its length rises to ``r_atk`` (section V-A).
     """
     if liftoff not in OPTIONS["liftoff"]:
-        raise ModelError(f"pslip_quadruped: liftoff must be one of {OPTIONS['liftoff']}, got "
-                         f"{liftoff!r}")
+        raise ModelError(
+            f"pslip_quadruped: liftoff must be one of {OPTIONS['liftoff']}, got {liftoff!r}"
+        )
     return _build(liftoff)
 
 
 @functools.cache
 def _build(liftoff: str) -> HybridSystem:
-    b = HybridSystemBuilder("pslip_quadruped", citation=CITATION,
-                            description=(__doc__ or "").strip().splitlines()[0])
+    b = HybridSystemBuilder(
+        "pslip_quadruped", citation=CITATION, description=(__doc__ or "").strip().splitlines()[0]
+    )
     x, z, phi, xd, zd, phid, xh, xf = b.states(
         "x z phi xd zd phid x_foot_h x_foot_f",
         defaults=(0.0, _Z_EQ, 0.0, 0.0, 0.0, 0.0, -_TABLE_I["a"], _TABLE_I["a"]),
-        units=("m", "m", "rad", "m/s", "m/s", "rad/s", "m", "m"))
-    doc = {"m": ("kg", "trunk mass"), "I_b": ("kg m^2", "trunk pitch inertia"),
-           "k_alpha": ("Nm/rad", "torsional leg stiffness"),
-           "k_r": ("N/m", "radial leg stiffness"), "a": ("m", "hip offset from the CoM"),
-           "r0": ("m", "rest length of the radial springs")}
-    P = {n: b.parameter(n, v, unit=doc[n][0], doc=doc[n][1] + " (Table I)")
-         for n, v in _TABLE_I.items()}
+        units=("m", "m", "rad", "m/s", "m/s", "rad/s", "m", "m"),
+    )
+    doc = {
+        "m": ("kg", "trunk mass"),
+        "I_b": ("kg m^2", "trunk pitch inertia"),
+        "k_alpha": ("Nm/rad", "torsional leg stiffness"),
+        "k_r": ("N/m", "radial leg stiffness"),
+        "a": ("m", "hip offset from the CoM"),
+        "r0": ("m", "rest length of the radial springs"),
+    }
+    P = {
+        n: b.parameter(n, v, unit=doc[n][0], doc=doc[n][1] + " (Table I)")
+        for n, v in _TABLE_I.items()
+    }
     P["g"] = b.parameter("g", _G, unit="m/s^2", doc="gravity (assumed)")
     for leg in ("h", "f"):
-        P[f"alpha_atk_{leg}"] = b.parameter(f"alpha_atk_{leg}", 0.0, unit="rad",
-                                            doc="attack angle in flight (eq. 9)")
-        P[f"r_atk_{leg}"] = b.parameter(f"r_atk_{leg}", _TABLE_I["r0"], unit="m",
-                                        doc="attack leg length in flight (eq. 9)")
-    m, I_b, k_alpha, k_r, a, r0, g = (P[n] for n in ("m", "I_b", "k_alpha", "k_r", "a",
-                                                     "r0", "g"))
+        P[f"alpha_atk_{leg}"] = b.parameter(
+            f"alpha_atk_{leg}", 0.0, unit="rad", doc="attack angle in flight (eq. 9)"
+        )
+        P[f"r_atk_{leg}"] = b.parameter(
+            f"r_atk_{leg}", _TABLE_I["r0"], unit="m", doc="attack leg length in flight (eq. 9)"
+        )
+    m, I_b, k_alpha, k_r, a, r0, g = (P[n] for n in ("m", "I_b", "k_alpha", "k_r", "a", "r0", "g"))
     q, qd = ca.vertcat(x, z, phi), ca.vertcat(xd, zd, phid)
     M = ca.diag(ca.vertcat(m, m, I_b))
     U_g = m * g * z
@@ -195,7 +229,11 @@ def _build(liftoff: str) -> HybridSystem:
         hip, alpha, r = leg_polar(x, z, phi, anchor, side, a)
         alpha_atk, r_atk = P[f"alpha_atk_{leg}"], P[f"r_atk_{leg}"]
         legs[leg] = dict(
-            hip=hip, alpha=alpha, r=r, alpha_atk=alpha_atk, r_atk=r_atk,
+            hip=hip,
+            alpha=alpha,
+            r=r,
+            alpha_atk=alpha_atk,
+            r_atk=r_atk,
             U=0.5 * k_alpha * alpha**2 + 0.5 * k_r * (r - r0) ** 2,  # eq. 10, one leg
             F=ground_force(alpha, r, k_alpha, k_r, r0),
             foot_air=hip + r_atk * ca.vertcat(ca.sin(alpha_atk), -ca.cos(alpha_atk)),
@@ -207,14 +245,18 @@ def _build(liftoff: str) -> HybridSystem:
         for j, L in legs.items():
             on = j in stance
             foot = ca.vertcat(xh if j == "h" else xf, 0) if on else L["foot_air"]
-            out |= {f"F_x_{j}": L["F"][0] if on else ca.SX(0),
-                    f"F_z_{j}": L["F"][1] if on else ca.SX(0),
-                    f"tau_k_{j}": -k_alpha * L["alpha"] if on else ca.SX(0),
-                    f"f_k_{j}": -k_r * (L["r"] - r0) if on else ca.SX(0),
-                    f"alpha_{j}": L["alpha"] if on else L["alpha_atk"],
-                    f"r_{j}": L["r"] if on else L["r_atk"],
-                    f"foot_{j}_x": foot[0], f"foot_{j}_z": foot[1],
-                    f"hip_{j}_x": L["hip"][0], f"hip_{j}_z": L["hip"][1]}
+            out |= {
+                f"F_x_{j}": L["F"][0] if on else ca.SX(0),
+                f"F_z_{j}": L["F"][1] if on else ca.SX(0),
+                f"tau_k_{j}": -k_alpha * L["alpha"] if on else ca.SX(0),
+                f"f_k_{j}": -k_r * (L["r"] - r0) if on else ca.SX(0),
+                f"alpha_{j}": L["alpha"] if on else L["alpha_atk"],
+                f"r_{j}": L["r"] if on else L["r_atk"],
+                f"foot_{j}_x": foot[0],
+                f"foot_{j}_z": foot[1],
+                f"hip_{j}_x": L["hip"][0],
+                f"hip_{j}_z": L["hip"][1],
+            }
         return out
 
     def flow(stance: tuple[str, ...]):
@@ -222,8 +264,7 @@ def _build(liftoff: str) -> HybridSystem:
         qdd = ca.solve(M, -ca.gradient(U, q))  # eqs. 7, 9 with u_p = 0
         return ca.vertcat(qd, qdd, 0, 0)
 
-    phases = {"double": ("h", "f"), "single_hind": ("h",), "single_front": ("f",),
-              "flight": ()}
+    phases = {"double": ("h", "f"), "single_hind": ("h",), "single_front": ("f",), "flight": ()}
     for name, stance in phases.items():
         b.mode(name, flow=flow(stance), outputs=outputs(stance))
     b.output("energy", T + U_g)
@@ -245,29 +286,44 @@ def _build(liftoff: str) -> HybridSystem:
         # double -> single: leg j lifts off, the other stays
         b.transition(f"liftoff_{j}", "double", single[other[j]], guard=lo_guard(j))
         # flight -> single: leg j touches down
-        b.transition(f"touchdown_{j}", "flight", single[j], guard=td_guard(j),
-                     reset=td_reset(j))
+        b.transition(f"touchdown_{j}", "flight", single[j], guard=td_guard(j), reset=td_reset(j))
     for j in ("h", "f"):
         o = other[j]
         eps = EPS_LIFTOFF if liftoff == "force" else EPS_LENGTH
         b.transition(f"liftoff_{j}", single[j], "flight", guard=lo_guard(j) + eps)
-        b.transition(f"touchdown_{o}", single[j], "double",
-                     guard=td_guard(o) + EPS_TOUCHDOWN, reset=td_reset(o))
+        b.transition(
+            f"touchdown_{o}",
+            single[j],
+            "double",
+            guard=td_guard(o) + EPS_TOUCHDOWN,
+            reset=td_reset(o),
+        )
     b.transition("apex", "flight", "flight", guard=zd)
     hip_low = ca.fmin(legs["h"]["hip"][1], legs["f"]["hip"][1])
     for name in phases:
         b.transition("fall", name, None, guard=hip_low)
 
-    b.mechanics(Mechanics(
-        q=q, qd=qd, mass_matrix=M,
-        elastic_potential=legs["h"]["U"] + legs["f"]["U"],  # eq. 10, double support
-        gravity_potential=U_g,
-        points={"com": ca.vertcat(x, z), "hip_h": legs["h"]["hip"],
-                "hip_f": legs["f"]["hip"], "foot_h": ca.vertcat(xh, 0),
-                "foot_f": ca.vertcat(xf, 0)},
-        task={"p": ca.vertcat(legs["h"]["alpha"], legs["h"]["r"], legs["f"]["alpha"],
-                              legs["f"]["r"])},
-    ))
+    b.mechanics(
+        Mechanics(
+            q=q,
+            qd=qd,
+            mass_matrix=M,
+            elastic_potential=legs["h"]["U"] + legs["f"]["U"],  # eq. 10, double support
+            gravity_potential=U_g,
+            points={
+                "com": ca.vertcat(x, z),
+                "hip_h": legs["h"]["hip"],
+                "hip_f": legs["f"]["hip"],
+                "foot_h": ca.vertcat(xh, 0),
+                "foot_f": ca.vertcat(xf, 0),
+            },
+            task={
+                "p": ca.vertcat(
+                    legs["h"]["alpha"], legs["h"]["r"], legs["f"]["alpha"], legs["f"]["r"]
+                )
+            },
+        )
+    )
     return b.build(initial_mode="double", conservative_modes=tuple(phases))
 
 
@@ -290,18 +346,35 @@ def equilibrium(**params: float) -> dict[str, float]:
     for k, i in enumerate(idx):
         xfull[i] = qs[k]
     acc = sys.flow_function("double")(0.0, xfull, p, sys.input_vector())[3:6]
-    solver = ca.rootfinder("pslip_eq", "newton", ca.Function("res", [qs], [acc]),
-                           {"abstol": 1e-14, "max_iter": 100})
+    solver = ca.rootfinder(
+        "pslip_eq", "newton", ca.Function("res", [qs], [acc]), {"abstol": 1e-14, "max_iter": 100}
+    )
     q = np.array(solver(x0[idx]), dtype=float).ravel()
     if not np.all(np.isfinite(q)) or q[1] <= 0:
         raise ModelError(f"pslip_quadruped: no upright equilibrium found for {params}")
     xe = x0.copy()
     xe[idx] = q
-    forces = {n: float(sys.output_function(n, "double")(0.0, xe, p, sys.input_vector()))
-              for n in ("F_z_h", "F_z_f")}
-    return {"x": float(q[0]), "z": float(q[1]), "phi": float(q[2]), "x_foot_h": -a,
-            "x_foot_f": a, **forces}
+    forces = {
+        n: float(sys.output_function(n, "double")(0.0, xe, p, sys.input_vector()))
+        for n in ("F_z_h", "F_z_f")
+    }
+    return {
+        "x": float(q[0]),
+        "z": float(q[1]),
+        "phi": float(q[2]),
+        "x_foot_h": -a,
+        "x_foot_f": a,
+        **forces,
+    }
 
 
-__all__ = ["CITATION", "OPTIONS", "REFERENCE", "SCENARIOS", "build", "equilibrium",
-           "ground_force", "leg_polar"]
+__all__ = [
+    "CITATION",
+    "OPTIONS",
+    "REFERENCE",
+    "SCENARIOS",
+    "build",
+    "equilibrium",
+    "ground_force",
+    "leg_polar",
+]

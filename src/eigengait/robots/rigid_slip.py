@@ -56,42 +56,67 @@ from __future__ import annotations
 
 import casadi as ca
 
-from eigengait.model.hybrid import HybridSystem, HybridSystemBuilder
+from eigengait.model.builder import HybridSystemBuilder
+from eigengait.model.hybrid import HybridSystem
 from eigengait.model.mechanics import Mechanics
 
-CITATION = ("J. Schmitt, A simple stabilizing control for sagittal plane locomotion, "
-            "J. Comput. Nonlinear Dynam. 1 (2006); chapter in M. Diehl, K. Mombaur (eds.), "
-            "Fast Motions in Biomechanics and Robotics, Springer 2006")
+CITATION = (
+    "J. Schmitt, A simple stabilizing control for sagittal plane locomotion, "
+    "J. Comput. Nonlinear Dynam. 1 (2006); chapter in M. Diehl, K. Mombaur (eds.), "
+    "Fast Motions in Biomechanics and Robotics, Springer 2006"
+)
 REFERENCE: dict = {}
 OPTIONS: dict = {}
 DRAWING = [["foot", "hip", "mass"], ["tail", "mass", "nose"]]
 #: The touchdown state of the nominal gait (speed 0.25 m/s, beta = 1.2 rad, ``c = 1``): a
 #: fixed point of the touchdown-to-touchdown map (Newton to 1e-10), periodic for every
 #: ``c`` because its stance is symmetric (lift-off leg angle = touchdown angle).
-NOMINAL_TOUCHDOWN = {"x": 0.0, "y": 0.0129805865, "theta": -0.000654094313,
-                     "vx": 0.248222835, "vy": -0.0297560762, "thetad": -0.215642183,
-                     "x_foot": 0.00543602041, "beta": 1.2, "theta_lo": 0.000654094314}
+NOMINAL_TOUCHDOWN = {
+    "x": 0.0,
+    "y": 0.0129805865,
+    "theta": -0.000654094313,
+    "vx": 0.248222835,
+    "vy": -0.0297560762,
+    "thetad": -0.215642183,
+    "x_foot": 0.00543602041,
+    "beta": 1.2,
+    "theta_lo": 0.000654094314,
+}
 _PERTURBED = {**NOMINAL_TOUCHDOWN, "theta": 0.002, "thetad": 0.02}
 # The state is millimetre-scale: finite-difference steps of the generic zoo tests are
 # scaled down (the nearly grazing flight makes the event times strongly nonlinear).
 _FD = {"fd_step": 3e-7, "fd_param_floor": 1e-9}
 SCENARIOS = {
     # one stride from just after touchdown (stance, liftoff, apex, touchdown), pitching
-    "stride": dict(init=_PERTURBED, mode="stance", until="touchdown", t_max=1.0,
-                   min_events=3, conservative=True, **_FD),
+    "stride": dict(
+        init=_PERTURBED,
+        mode="stance",
+        until="touchdown",
+        t_max=1.0,
+        min_events=3,
+        conservative=True,
+        **_FD,
+    ),
     # about four strides under the touchdown-angle law with the delayed pitch term
-    "controlled": dict(init=_PERTURBED, params={"c": 0.2, "c2": 0.1}, mode="stance",
-                       t_final=0.2, min_events=9, conservative=True, **_FD),
+    "controlled": dict(
+        init=_PERTURBED,
+        params={"c": 0.2, "c2": 0.1},
+        mode="stance",
+        t_final=0.2,
+        min_events=9,
+        conservative=True,
+        **_FD,
+    ),
 }
 
 
 def build() -> HybridSystem:
-    b = HybridSystemBuilder("rigid_slip", description=__doc__.splitlines()[0],
-                            citation=CITATION)
+    b = HybridSystemBuilder("rigid_slip", description=__doc__.splitlines()[0], citation=CITATION)
     x, y, th, vx, vy, thd, xf, beta, th_lo = b.states(
         "x y theta vx vy thetad x_foot beta theta_lo",
         defaults=(0.0, 0.0145, 0.0, 0.25, 0.0, 0.0, 0.0, 1.2, 0.0),
-        units=("m", "m", "rad", "m/s", "m/s", "rad/s", "m", "rad", "rad"))
+        units=("m", "m", "rad", "m/s", "m/s", "rad/s", "m", "rad", "rad"),
+    )
     m = b.parameter("m", 0.0025, unit="kg", doc="body mass")
     inertia = b.parameter("I", 1.86e-7, unit="kg m^2", doc="pitch inertia about the CoM")
     k = b.parameter("k", 20.0, unit="N/m", doc="leg stiffness")
@@ -108,20 +133,37 @@ def build() -> HybridSystem:
     grad = ca.gradient(V_spring, q)
     kinetic = 0.5 * m * (vx**2 + vy**2) + 0.5 * inertia * thd**2
     zero3 = [0, 0, 0]
-    b.mode("flight", flow=[vx, vy, thd, 0, -g, 0, *zero3],
-           outputs={"F_leg": ca.SX(0), "leg_length": l})
-    b.mode("stance", flow=[vx, vy, thd, -grad[0] / m, -grad[1] / m - g,
-                           -grad[2] / inertia, *zero3],
-           outputs={"F_leg": k * (l - eta), "leg_length": eta,
-                    "energy": kinetic + m * g * y + V_spring,
-                    "foot_x": xf, "foot_z": ca.SX(0),
-                    "beta_lo": ca.atan2(hy, hx - xf)})
+    b.mode(
+        "flight", flow=[vx, vy, thd, 0, -g, 0, *zero3], outputs={"F_leg": ca.SX(0), "leg_length": l}
+    )
+    b.mode(
+        "stance",
+        flow=[vx, vy, thd, -grad[0] / m, -grad[1] / m - g, -grad[2] / inertia, *zero3],
+        outputs={
+            "F_leg": k * (l - eta),
+            "leg_length": eta,
+            "energy": kinetic + m * g * y + V_spring,
+            "foot_x": xf,
+            "foot_z": ca.SX(0),
+            "beta_lo": ca.atan2(hy, hx - xf),
+        },
+    )
     beta_lo = ca.atan2(hy, hx - xf)
-    b.transition("touchdown", "flight", "stance", guard=hy - l * ca.sin(beta),
-                 reset={"x_foot": hx + l * ca.cos(beta)})
-    b.transition("liftoff", "stance", "flight", guard=eta - l, direction="rising",
-                 reset={"beta": beta_lo + c * (beta - beta_lo) + c2 * (th - th_lo),
-                        "theta_lo": th})
+    b.transition(
+        "touchdown",
+        "flight",
+        "stance",
+        guard=hy - l * ca.sin(beta),
+        reset={"x_foot": hx + l * ca.cos(beta)},
+    )
+    b.transition(
+        "liftoff",
+        "stance",
+        "flight",
+        guard=eta - l,
+        direction="rising",
+        reset={"beta": beta_lo + c * (beta - beta_lo) + c2 * (th - th_lo), "theta_lo": th},
+    )
     b.transition("apex", "flight", "flight", guard=vy)
     b.transition("fall", "stance", None, guard=y)
     b.transition("fall", "flight", None, guard=y)
@@ -138,9 +180,15 @@ def build() -> HybridSystem:
     b.output("tail_z", y - 3 * d * ca.sin(th))
     b.output("foot_x", hx + l * ca.cos(beta))
     b.output("foot_z", hy - l * ca.sin(beta))
-    b.mechanics(Mechanics(q=q, qd=ca.vertcat(vx, vy, thd),
-                          mass_matrix=ca.diag(ca.vertcat(m, m, inertia)),
-                          elastic_potential=V_spring, gravity_potential=m * g * y,
-                          points={"hip": ca.vertcat(hx, hy), "mass": ca.vertcat(x, y)},
-                          task={"leg_polar": ca.vertcat(eta, ca.atan2(Ly, Lx))}))
+    b.mechanics(
+        Mechanics(
+            q=q,
+            qd=ca.vertcat(vx, vy, thd),
+            mass_matrix=ca.diag(ca.vertcat(m, m, inertia)),
+            elastic_potential=V_spring,
+            gravity_potential=m * g * y,
+            points={"hip": ca.vertcat(hx, hy), "mass": ca.vertcat(x, y)},
+            task={"leg_polar": ca.vertcat(eta, ca.atan2(Ly, Lx))},
+        )
+    )
     return b.build(initial_mode="flight", conservative_modes=("flight", "stance"))

@@ -25,44 +25,68 @@ from __future__ import annotations
 
 import casadi as ca
 
-from eigengait.model.hybrid import HybridSystem, HybridSystemBuilder
+from eigengait.model.builder import HybridSystemBuilder
+from eigengait.model.hybrid import HybridSystem
 
-CITATION = ("A. Seyfarth, H. Geyer, R. Blickhan, S. Lipfert, J. Rummel, Y. Minekawa, "
-            "F. Iida, Running and walking with compliant legs, in M. Diehl, K. Mombaur "
-            "(eds.), Fast Motions in Biomechanics and Robotics, Springer 2006")
+CITATION = (
+    "A. Seyfarth, H. Geyer, R. Blickhan, S. Lipfert, J. Rummel, Y. Minekawa, "
+    "F. Iida, Running and walking with compliant legs, in M. Diehl, K. Mombaur "
+    "(eds.), Fast Motions in Biomechanics and Robotics, Springer 2006"
+)
 REFERENCE: dict = {}
 OPTIONS: dict = {}
 DRAWING = [["mass", "foot"]]  # polylines of points with outputs <point>_x, <point>_z
 SCENARIOS = {
     # starts just after an apex (vy < 0) so that finite differences of the initial state
     # do not move the start across the apex section
-    "stride": dict(init={"y": 1.0, "vx": 5.0, "vy": -0.2}, until="apex", t_max=5.0,
-                   min_events=3, conservative=True),
+    "stride": dict(
+        init={"y": 1.0, "vx": 5.0, "vy": -0.2},
+        until="apex",
+        t_max=5.0,
+        min_events=3,
+        conservative=True,
+    ),
     # ten strides (the run settles onto the periodic gait), ending in mid-stance
-    "ten_strides": dict(init={"y": 1.0, "vx": 5.0, "vy": -0.2}, t_final=2.8, min_events=30,
-                        conservative=True),
+    "ten_strides": dict(
+        init={"y": 1.0, "vx": 5.0, "vy": -0.2}, t_final=2.8, min_events=30, conservative=True
+    ),
 }
 
 
 def build() -> HybridSystem:
     b = HybridSystemBuilder("slip", description=__doc__.splitlines()[0], citation=CITATION)
-    x, y, vx, vy, xf = b.states("x y vx vy x_foot", defaults=(0.0, 1.0, 5.0, 0.0, 0.0),
-                                units=("m", "m", "m/s", "m/s", "m"))
+    x, y, vx, vy, xf = b.states(
+        "x y vx vy x_foot", defaults=(0.0, 1.0, 5.0, 0.0, 0.0), units=("m", "m", "m/s", "m/s", "m")
+    )
     m = b.parameter("m", 80.0, unit="kg", doc="body mass")
     k = b.parameter("k", 20000.0, unit="N/m", doc="leg stiffness")
     l0 = b.parameter("l0", 1.0, unit="m", doc="leg rest length")
-    alpha0 = b.parameter("alpha0", 1.1868238913561442, unit="rad",
-                         doc="angle of attack from the horizontal")
+    alpha0 = b.parameter(
+        "alpha0", 1.1868238913561442, unit="rad", doc="angle of attack from the horizontal"
+    )
     g = b.parameter("g", 9.81, unit="m/s^2", doc="gravitational acceleration")
     dx = x - xf
     leg = ca.sqrt(dx**2 + y**2)
     force = k * (l0 - leg)
     b.mode("flight", flow=[vx, vy, 0, -g, 0], outputs={"F_leg": ca.SX(0)})
-    b.mode("stance", flow=[vx, vy, force * dx / (leg * m), force * y / (leg * m) - g, 0],
-           outputs={"F_leg": force, "foot_x": xf, "foot_z": ca.SX(0),
-                    "energy": 0.5 * m * (vx**2 + vy**2) + m * g * y + 0.5 * k * (l0 - leg)**2})
-    b.transition("touchdown", "flight", "stance", guard=y - l0 * ca.sin(alpha0),
-                 direction="falling", reset={"x_foot": x + l0 * ca.cos(alpha0)})
+    b.mode(
+        "stance",
+        flow=[vx, vy, force * dx / (leg * m), force * y / (leg * m) - g, 0],
+        outputs={
+            "F_leg": force,
+            "foot_x": xf,
+            "foot_z": ca.SX(0),
+            "energy": 0.5 * m * (vx**2 + vy**2) + m * g * y + 0.5 * k * (l0 - leg) ** 2,
+        },
+    )
+    b.transition(
+        "touchdown",
+        "flight",
+        "stance",
+        guard=y - l0 * ca.sin(alpha0),
+        direction="falling",
+        reset={"x_foot": x + l0 * ca.cos(alpha0)},
+    )
     b.transition("liftoff", "stance", "flight", guard=leg - l0, direction="rising")
     b.transition("apex", "flight", "flight", guard=vy, direction="falling")
     b.transition("fall", "stance", None, guard=y, direction="falling")

@@ -63,13 +63,16 @@ import casadi as ca
 import numpy as np
 
 from eigengait.errors import unknown_name
-from eigengait.model.hybrid import HybridSystem, HybridSystemBuilder
+from eigengait.model.builder import HybridSystemBuilder
+from eigengait.model.hybrid import HybridSystem
 from eigengait.model.mechanics import Mechanics
 from eigengait.model.multibody import PlanarMultibody
 
-CITATION = ("D. Lakatos, W. Friedl, A. Albu-Schaeffer, Eigenmodes of nonlinear dynamics: "
-            "definition, existence, and embodiment into legged robots with elastic "
-            "elements, IEEE Robotics and Automation Letters 2(2), 2017")
+CITATION = (
+    "D. Lakatos, W. Friedl, A. Albu-Schaeffer, Eigenmodes of nonlinear dynamics: "
+    "definition, existence, and embodiment into legged robots with elastic "
+    "elements, IEEE Robotics and Automation Letters 2(2), 2017"
+)
 
 PARAMETERS = {  # name: (default, unit, meaning)
     "m_t": (0.6, "kg", "trunk mass (point mass at the hip, no rotation)"),
@@ -84,24 +87,33 @@ MODAL_MATRIX_EQ12 = np.array([[-1.0, 1.0], [1.0, 1.0]])  # columns w1 (radial), 
 THETA_REST = tuple(float(v) for v in MODAL_MATRIX_EQ12 @ np.array(Z_REST))
 
 REFERENCE = {
-    "matched_m_l": {"value": 0.0, "unit": "kg", "source": "section IV-A, zeta_1 = (0, 1)",
-                    "tolerance": 0.0},
-    "matched_k2_over_k1": {"value": 1.0, "unit": "", "tolerance": 0.0,
-                           "source": "section IV-A, zeta_1 = (0, 1)"},
+    "matched_m_l": {
+        "value": 0.0,
+        "unit": "kg",
+        "source": "section IV-A, zeta_1 = (0, 1)",
+        "tolerance": 0.0,
+    },
+    "matched_k2_over_k1": {
+        "value": 1.0,
+        "unit": "",
+        "tolerance": 0.0,
+        "source": "section IV-A, zeta_1 = (0, 1)",
+    },
 }
 OPTIONS = {"gravity": (True, False)}
 DRAWING = [["hip", "knee", "foot"]]
 
 # the radial mode: z1 = 30 deg - 15 deg, z2 = 0, at rest (as the pantograph run of V-A)
-_RADIAL_INIT = dict(zip(("q1", "q2"), MODAL_MATRIX_EQ12 @ np.radians([15.0, 0.0]),
-                        strict=True))
+_RADIAL_INIT = dict(zip(("q1", "q2"), MODAL_MATRIX_EQ12 @ np.radians([15.0, 0.0]), strict=True))
 SCENARIOS = {
     # matched leg on the radial mode: period about 0.26 s, so about ten periods
-    "radial_matched": dict(init=dict(_RADIAL_INIT), params={"m_l": 0.0}, t_final=2.6,
-                           conservative=True, min_events=9),
+    "radial_matched": dict(
+        init=dict(_RADIAL_INIT), params={"m_l": 0.0}, t_final=2.6, conservative=True, min_events=9
+    ),
     # default leg, both modes excited (periods about 0.21 s and 0.35 s)
-    "coupled": dict(init={"q1": -0.2, "q2": 0.9, "q1d": 1.0}, t_final=3.0,
-                    conservative=True, min_events=10),
+    "coupled": dict(
+        init={"q1": -0.2, "q2": 0.9, "q1d": 1.0}, t_final=3.0, conservative=True, min_events=10
+    ),
 }
 
 
@@ -134,10 +146,12 @@ def build(*, gravity: bool = True) -> HybridSystem:
     ``U_g`` and the parameter ``g``."""
     if gravity not in OPTIONS["gravity"]:
         raise TypeError(f"gravity must be True or False, got {gravity!r}")
-    b = HybridSystemBuilder("two_segment_leg", description=__doc__.splitlines()[0],
-                            citation=CITATION)
-    q1, q2, q1d, q2d = b.states("q1 q2 q1d q2d", defaults=(*THETA_REST, 0.0, 0.0),
-                                units=("rad", "rad", "rad/s", "rad/s"))
+    b = HybridSystemBuilder(
+        "two_segment_leg", description=__doc__.splitlines()[0], citation=CITATION
+    )
+    q1, q2, q1d, q2d = b.states(
+        "q1 q2 q1d q2d", defaults=(*THETA_REST, 0.0, 0.0), units=("rad", "rad", "rad/s", "rad/s")
+    )
     par = {n: b.parameter(n, d, unit=un, doc=doc) for n, (d, un, doc) in PARAMETERS.items()}
     g = b.parameter("g", G_DEFAULT, unit="m/s^2", doc="gravity") if gravity else ca.SX(0)
     th1 = b.input("theta1", THETA_REST[0], unit="rad")
@@ -163,9 +177,16 @@ def build(*, gravity: bool = True) -> HybridSystem:
     return b.build(initial_mode="stance", conservative_modes=("stance",))
 
 
-def add_pinned_stance(b: HybridSystemBuilder, mb: PlanarMultibody, U_e: ca.SX, g,
-                      *, polar: ca.SX, modal_matrix: ca.SX,
-                      extra_outputs: Mapping[str, ca.SX] | None = None) -> None:
+def add_pinned_stance(
+    b: HybridSystemBuilder,
+    mb: PlanarMultibody,
+    U_e: ca.SX,
+    g,
+    *,
+    polar: ca.SX,
+    modal_matrix: ca.SX,
+    extra_outputs: Mapping[str, ca.SX] | None = None,
+) -> None:
     """Add the mode ``stance`` of a leg whose foot is pinned at the origin and whose
     coordinates ``mb.q`` are minimal, its outputs and its :class:`Mechanics`.
 
@@ -201,6 +222,14 @@ def add_pinned_stance(b: HybridSystemBuilder, mb: PlanarMultibody, U_e: ca.SX, g
     b.output("F_n", F[1])
     for name, expr in (extra_outputs or {}).items():
         b.output(name, expr)
-    b.mechanics(Mechanics(q=q, qd=qd, mass_matrix=M, elastic_potential=U_e,
-                          gravity_potential=ca.SX(U_g), points=dict(mb.points),
-                          task={"polar": polar}))
+    b.mechanics(
+        Mechanics(
+            q=q,
+            qd=qd,
+            mass_matrix=M,
+            elastic_potential=U_e,
+            gravity_potential=ca.SX(U_g),
+            points=dict(mb.points),
+            task={"polar": polar},
+        )
+    )

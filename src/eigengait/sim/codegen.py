@@ -42,8 +42,9 @@ def function_key(fn: ca.Function, compiler: str = "gcc") -> str:
     return h.hexdigest()[:24]
 
 
-def compile_function(fn: ca.Function, *, compiler: str = "gcc",
-                     directory: Path | None = None) -> ca.Function:
+def compile_function(
+    fn: ca.Function, *, compiler: str = "gcc", directory: Path | None = None
+) -> ca.Function:
     """Compiled version of ``fn`` (same name, inputs and outputs), cached on disk."""
     try:
         key = function_key(fn, compiler)
@@ -54,8 +55,12 @@ def compile_function(fn: ca.Function, *, compiler: str = "gcc",
         return ca.external(fn.name(), str(lib))
     except Exception as err:
         first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        warnings.warn(f"code generation of {fn.name()!r} failed ({first}); using the "
-                      f"uncompiled CasADi function instead", CodegenWarning, stacklevel=2)
+        warnings.warn(
+            f"code generation of {fn.name()!r} failed ({first}); using the "
+            f"uncompiled CasADi function instead",
+            CodegenWarning,
+            stacklevel=2,
+        )
         return fn
 
 
@@ -73,8 +78,11 @@ def _build(fn: ca.Function, lib: Path, compiler: str) -> None:
         finally:
             os.chdir(cwd)
         tmp_lib = Path(tmp) / lib.name
-        proc = subprocess.run([compiler, *CFLAGS, str(Path(tmp) / src), "-o", str(tmp_lib),
-                               "-lm"], capture_output=True, text=True)
+        proc = subprocess.run(
+            [compiler, *CFLAGS, str(Path(tmp) / src), "-o", str(tmp_lib), "-lm"],
+            capture_output=True,
+            text=True,
+        )
         if proc.returncode != 0:
             raise RuntimeError(f"{compiler} failed: {proc.stderr.strip()[:500]}")
         # atomic move so concurrent processes never load a half-written library

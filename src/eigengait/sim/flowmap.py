@@ -72,10 +72,18 @@ class FlowMap:
         the CasADi virtual machine with a warning if compilation fails.
     """
 
-    def __init__(self, system: HybridSystem, *, until: str | None = None,
-                 t_final: float | None = None, mode: str | None = None, max_events: int = 8,
-                 t_max: float = DEFAULT_T_MAX, options: SimOptions | None = None,
-                 compile: bool = False) -> None:
+    def __init__(
+        self,
+        system: HybridSystem,
+        *,
+        until: str | None = None,
+        t_final: float | None = None,
+        mode: str | None = None,
+        max_events: int = 8,
+        t_max: float = DEFAULT_T_MAX,
+        options: SimOptions | None = None,
+        compile: bool = False,
+    ) -> None:
         if (until is None) == (t_final is None):
             raise ModelError("give exactly one of until (an event name) or t_final")
         if max_events < 1:
@@ -101,8 +109,10 @@ class FlowMap:
         ts, Hs = ca.MX.sym("t0"), ca.MX.sym("H")
         done = ca.Function("done", [xs, ps, us, ts, Hs], [xs, 0, -2])
         segment = ca.Function.conditional("segment", segs, done)
-        resets = [ca.Function(f"reset{i}", [sys.t, sys.x, sys.p, sys.u], [tr.reset])
-                  for i, tr in enumerate(sys.transitions)]
+        resets = [
+            ca.Function(f"reset{i}", [sys.t, sys.x, sys.p, sys.u], [tr.reset])
+            for i, tr in enumerate(sys.transitions)
+        ]
         identity = ca.Function("identity", [sys.t, sys.x, sys.p, sys.u], [sys.x])
         reset = ca.Function.conditional("reset", resets, identity) if resets else None
         # next mode as a function of the event index: stop/terminal/no event -> done (nm)
@@ -130,9 +140,12 @@ class FlowMap:
             ev_log.append(ev)
             t_log.append(t)
         return ca.Function(
-            f"{sys.name}_flowmap", [x0, p, u],
+            f"{sys.name}_flowmap",
+            [x0, p, u],
             [x, t, ca.vertcat(*ev_log), ca.vertcat(*t_log), reached],
-            ["x0", "p", "u"], ["xf", "tf", "events", "event_times", "reached"])
+            ["x0", "p", "u"],
+            ["xf", "tf", "events", "event_times", "reached"],
+        )
 
     @functools.cached_property
     def jacobian_function(self) -> ca.Function:
@@ -144,9 +157,11 @@ class FlowMap:
         with QuietEventNotice():
             J = ca.jacobian(y, ca.vertcat(x0, p))
         nx = self.system.nx
-        fn = ca.Function(f"{f.name()}_jac", [x0, p, u],
-                         [out[0], out[1], J[:nx, :nx], J[:nx, nx:], J[nx, :nx], J[nx, nx:],
-                          out[4]])
+        fn = ca.Function(
+            f"{f.name()}_jac",
+            [x0, p, u],
+            [out[0], out[1], J[:nx, :nx], J[:nx, nx:], J[nx, :nx], J[nx, nx:], out[4]],
+        )
         return compile_function(fn) if self.compiled else fn
 
     # -- evaluation --------------------------------------------------------------------
@@ -167,7 +182,9 @@ class FlowMap:
             what = f"event {self.until!r}" if self.until else "the final time"
             raise SimulationError(
                 f"{self.system.name}: {what} was not reached within {self.max_events} events "
-                f"and t_max={self.horizon:g} s", status="event_not_reached")
+                f"and t_max={self.horizon:g} s",
+                status="event_not_reached",
+            )
 
     def __call__(self, x0, p=None, u=None, *, throw: bool = True) -> FlowMapResult:
         x0, p, u = self._args(x0, p, u)
@@ -183,8 +200,14 @@ class FlowMap:
         x0, p, u = self._args(x0, p, u)
         out = [np.array(v, dtype=float) for v in self.jacobian_function(x0, p, u)]
         self._check(bool(out[6].item() > 0.5), throw)
-        return (out[0].ravel(), float(out[1].item()), out[2], out[3], out[4].ravel(),
-                out[5].ravel())
+        return (
+            out[0].ravel(),
+            float(out[1].item()),
+            out[2],
+            out[3],
+            out[4].ravel(),
+            out[5].ravel(),
+        )
 
     @functools.lru_cache(maxsize=8)  # noqa: B019 - FlowMap objects are long-lived
     def batched(self, n: int) -> ca.Function:
@@ -204,8 +227,10 @@ class FlowMap:
         P = np.tile(sys.parameter_vector(), (n, 1)) if P is None else np.atleast_2d(P)
         U = np.tile(sys.input_vector(), (n, 1)) if U is None else np.atleast_2d(U)
         if X0.shape[1] != sys.nx or P.shape != (n, sys.np) or U.shape != (n, sys.nu):
-            raise ModelError(f"batch shapes: X0 {X0.shape}, P {P.shape}, U {U.shape}; expected "
-                             f"({n}, {sys.nx}), ({n}, {sys.np}), ({n}, {sys.nu})")
+            raise ModelError(
+                f"batch shapes: X0 {X0.shape}, P {P.shape}, U {U.shape}; expected "
+                f"({n}, {sys.nx}), ({n}, {sys.np}), ({n}, {sys.nu})"
+            )
         for name, arr in (("X0", X0), ("P", P), ("U", U)):
             if not np.all(np.isfinite(arr)):
                 raise ModelError(f"{name} contains NaN or infinite values")
@@ -215,6 +240,8 @@ class FlowMap:
         reached = np.array(out[4], dtype=float).ravel() > 0.5
         if throw and not reached.all():
             bad = np.flatnonzero(~reached)
-            raise SimulationError(f"{sys.name}: {bad.size} of {n} runs did not end as asked "
-                                  f"(first: row {bad[0]})", status="event_not_reached")
+            raise SimulationError(
+                f"{sys.name}: {bad.size} of {n} runs did not end as asked (first: row {bad[0]})",
+                status="event_not_reached",
+            )
         return XF, TF, reached

@@ -43,8 +43,7 @@ def simulate_reference(
     implicit methods get the exact flow Jacobian from CasADi). Only the event points and
     the solver's own steps are sampled; no sensitivities.
     """
-    x0, p, u, mode, horizon = resolve_run(system, init, params, inputs, mode, t_final,
-                                          until, t_max)
+    x0, p, u, mode, horizon = resolve_run(system, init, params, inputs, mode, t_final, until, t_max)
     stop = set(system.events_named(until)) if until is not None else set()
     t, x = 0.0, x0.copy()
     ts, xs, ms, events = [t], [x.copy()], [mode], []
@@ -57,12 +56,22 @@ def simulate_reference(
         if method in _IMPLICIT:
             jac = _flow_jacobian(system, mode)
             extra["jac"] = lambda tt, xx, J=jac: np.array(J(tt, xx, p, u))
-        sol = solve_ivp(lambda tt, xx, f=flow: np.array(f(tt, xx, p, u)).ravel(),
-                        (t, horizon), x, method=method, rtol=rtol, atol=atol, events=fns,
-                        dense_output=False, **extra)
+        sol = solve_ivp(
+            lambda tt, xx, f=flow: np.array(f(tt, xx, p, u)).ravel(),
+            (t, horizon),
+            x,
+            method=method,
+            rtol=rtol,
+            atol=atol,
+            events=fns,
+            dense_output=False,
+            **extra,
+        )
         if sol.status == -1:
-            raise SimulationError(f"{system.name}: solve_ivp failed in mode {mode!r}: "
-                                  f"{sol.message}", status="integrator_failed")
+            raise SimulationError(
+                f"{system.name}: solve_ivp failed in mode {mode!r}: {sol.message}",
+                status="integrator_failed",
+            )
         ts.extend(sol.t[1:])
         xs.extend(sol.y.T[1:])
         ms.extend([mode] * (sol.t.size - 1))
@@ -70,8 +79,10 @@ def simulate_reference(
         if not fired:
             t, x = float(sol.t[-1]), sol.y[:, -1].copy()
             if until is not None:
-                raise SimulationError(f"{system.name}: event {until!r} not reached before "
-                                      f"t_max={horizon:g}", status="event_not_reached")
+                raise SimulationError(
+                    f"{system.name}: event {until!r} not reached before t_max={horizon:g}",
+                    status="event_not_reached",
+                )
             break
         te, k = min(fired)
         index = own[k]
@@ -94,16 +105,28 @@ def simulate_reference(
         xs.append(x.copy())
         ms.append(mode)
         if len(events) >= max_events:
-            raise SimulationError(f"{system.name}: more than {max_events} events (Zeno)",
-                                  status="zeno")
+            raise SimulationError(
+                f"{system.name}: more than {max_events} events (Zeno)", status="zeno"
+            )
     if ts[-1] != t or not np.array_equal(xs[-1], x):
         ts.append(t)
         xs.append(x.copy())
         ms.append(mode)
-    return Trajectory(system=system, t=np.array(ts), x=np.array(xs), mode=tuple(ms),
-                      events=tuple(events), params=p, inputs=u, x0=x0, final_state=x,
-                      t_final=t, final_mode=mode, status=status,
-                      stats={"backend": "scipy", "events": len(events)})
+    return Trajectory(
+        system=system,
+        t=np.array(ts),
+        x=np.array(xs),
+        mode=tuple(ms),
+        events=tuple(events),
+        params=p,
+        inputs=u,
+        x0=x0,
+        final_state=x,
+        t_final=t,
+        final_mode=mode,
+        status=status,
+        stats={"backend": "scipy", "events": len(events)},
+    )
 
 
 _IMPLICIT = ("Radau", "BDF", "LSODA")
@@ -113,8 +136,11 @@ _IMPLICIT = ("Radau", "BDF", "LSODA")
 def _flow_jacobian(system: HybridSystem, mode: str) -> ca.Function:
     """Exact Jacobian of a mode's flow for scipy's implicit methods."""
     flow = system.modes[mode].flow
-    return ca.Function("flow_jac", [system.t, system.x, system.p, system.u],
-                       [ca.densify(ca.jacobian(flow, system.x))])
+    return ca.Function(
+        "flow_jac",
+        [system.t, system.x, system.p, system.u],
+        [ca.densify(ca.jacobian(flow, system.x))],
+    )
 
 
 ARM_THRESHOLD = 1e-10  # same as SimOptions.arm_threshold

@@ -93,8 +93,9 @@ class SimOptions:
 
     def __post_init__(self) -> None:
         if self.method not in _METHODS:
-            raise ModelError(f"unknown integrator method {self.method!r}; valid: "
-                             f"{', '.join(_METHODS)}")
+            raise ModelError(
+                f"unknown integrator method {self.method!r}; valid: {', '.join(_METHODS)}"
+            )
         for name in ("rtol", "atol", "event_tol"):
             val = getattr(self, name)
             if not (val > 0 and val < 1):
@@ -108,8 +109,7 @@ class SimOptions:
         if self.max_step is not None and not self.max_step > 0:
             raise ModelError(f"SimOptions.max_step must be positive, got {self.max_step}")
         if self.max_num_steps < 1:
-            raise ModelError(f"SimOptions.max_num_steps must be >= 1, got "
-                             f"{self.max_num_steps}")
+            raise ModelError(f"SimOptions.max_num_steps must be >= 1, got {self.max_num_steps}")
 
 
 def _integrator_options(opts: SimOptions, horizon: float | None = None) -> dict:
@@ -119,8 +119,9 @@ def _integrator_options(opts: SimOptions, horizon: float | None = None) -> dict:
     return out
 
 
-def build_segment(system: HybridSystem, mode: str, opts: SimOptions,
-                  horizon: float | None = None) -> ca.Function:
+def build_segment(
+    system: HybridSystem, mode: str, opts: SimOptions, horizon: float | None = None
+) -> ca.Function:
     """The segment Function of ``mode`` (see module docstring). ``horizon`` is the
     longest time a segment of the run may cover; with ``opts.max_step`` it sets the
     bound of the scaled step."""
@@ -139,10 +140,13 @@ def build_segment(system: HybridSystem, mode: str, opts: SimOptions,
     indicators = [ca.substitute(system.transitions[i].indicator, system.t, t) for i in own]
     if own:
         active = a > 0.5
-        fire = [ca.if_else(ca.logic_and(active, arm[k] > 0.5), g, 1.0)
-                for k, g in enumerate(indicators)]
-        arming = [ca.if_else(ca.logic_and(active, arm[k] < 0.5), opts.arm_threshold - g, 1.0)
-                  for k, g in enumerate(indicators)]
+        fire = [
+            ca.if_else(ca.logic_and(active, arm[k] > 0.5), g, 1.0) for k, g in enumerate(indicators)
+        ]
+        arming = [
+            ca.if_else(ca.logic_and(active, arm[k] < 0.5), opts.arm_threshold - g, 1.0)
+            for k, g in enumerate(indicators)
+        ]
         dae["zero"] = ca.vertcat(*fire, *arming)
         index, tt = ca.SX.sym("index"), ca.SX.sym("tt")
         xs, ps = ca.SX.sym("xs", X.numel()), ca.SX.sym("ps", P.numel())
@@ -150,29 +154,48 @@ def build_segment(system: HybridSystem, mode: str, opts: SimOptions,
         fired = index < n - 0.5
         global_index = sum(ca.if_else(index == k, float(g), 0.0) for k, g in enumerate(own))
         armed = [ca.if_else(index == n + k, 1.0, xs[nx + 3 + k]) for k in range(n)]
-        post = ca.vertcat(xs[:nx], xs[nx], ca.if_else(fired, 0.0, xs[nx + 1]),
-                          ca.if_else(fired, global_index, xs[nx + 2]), *armed)
+        post = ca.vertcat(
+            xs[:nx],
+            xs[nx],
+            ca.if_else(fired, 0.0, xs[nx + 1]),
+            ca.if_else(fired, global_index, xs[nx + 2]),
+            *armed,
+        )
         iopts["transition"] = ca.Function(
-            "transition", [index, tt, xs, zs, ps, us], [post, zs],
-            ["index", "t", "x", "z", "p", "u"], ["post_x", "post_z"])
+            "transition",
+            [index, tt, xs, zs, ps, us],
+            [post, zs],
+            ["index", "t", "x", "z", "p", "u"],
+            ["post_x", "post_z"],
+        )
         iopts["event_tol"] = opts.event_tol
         iopts["max_event_iter"] = opts.max_event_iter
         iopts["max_events"] = 2 * n + 2
     with QuietEventNotice():
         F = ca.integrator(f"{system.name}_{mode}_seg", opts.method, dae, 0.0, 1.0, iopts)
     # a guard is armed at the start only if it is clearly positive there
-    arm_fn = ca.Function("arm0", [system.x, system.p, system.u, t0],
-                         [ca.vertcat(*[ca.substitute(g, c, 0) > opts.arm_threshold
-                                       for g in indicators]) if own else ca.SX(0, 1)])
+    arm_fn = ca.Function(
+        "arm0",
+        [system.x, system.p, system.u, t0],
+        [
+            ca.vertcat(*[ca.substitute(g, c, 0) > opts.arm_threshold for g in indicators])
+            if own
+            else ca.SX(0, 1)
+        ],
+    )
     x0 = ca.MX.sym("x0", nx)
     p = ca.MX.sym("p", system.np)
     u = ca.MX.sym("u", system.nu)
     t0m, Hm = ca.MX.sym("t0"), ca.MX.sym("H")
     arm0 = arm_fn(x0, p, u, t0m)
     xf = F(x0=ca.vertcat(x0, 0, 1, -1, arm0), p=ca.vertcat(p, u, t0m, Hm))["xf"]
-    return ca.Function(f"{system.name}_{mode}_segment", [x0, p, u, t0m, Hm],
-                       [xf[:nx], xf[nx], xf[nx + 2]], ["x0", "p", "u", "t0", "H"],
-                       ["xe", "dt", "event"])
+    return ca.Function(
+        f"{system.name}_{mode}_segment",
+        [x0, p, u, t0m, Hm],
+        [xf[:nx], xf[nx], xf[nx + 2]],
+        ["x0", "p", "u", "t0", "H"],
+        ["xe", "dt", "event"],
+    )
 
 
 def build_dense(system: HybridSystem, mode: str, opts: SimOptions) -> ca.Function:
@@ -183,8 +206,9 @@ def build_dense(system: HybridSystem, mode: str, opts: SimOptions) -> ca.Functio
     f = ca.substitute(system.modes[mode].flow, system.t, t0 + H * tau)
     dae = {"x": system.x, "t": tau, "p": ca.vertcat(system.p, system.u, t0, H), "ode": H * f}
     grid = [(k + 1) / opts.samples for k in range(opts.samples)]
-    F = ca.integrator(f"{system.name}_{mode}_dense", opts.method, dae, 0.0, grid,
-                      _integrator_options(opts))
+    F = ca.integrator(
+        f"{system.name}_{mode}_dense", opts.method, dae, 0.0, grid, _integrator_options(opts)
+    )
     x0 = ca.MX.sym("x0", system.nx)
     p = ca.MX.sym("p", system.np)
     u = ca.MX.sym("u", system.nu)

@@ -30,14 +30,16 @@ DEFAULT_T_MAX = 100.0
 
 
 @functools.lru_cache(maxsize=256)
-def _segment(system: HybridSystem, mode: str, opts: SimOptions,
-             horizon: float | None) -> ca.Function:
+def _segment(
+    system: HybridSystem, mode: str, opts: SimOptions, horizon: float | None
+) -> ca.Function:
     return build_segment(system, mode, opts, horizon)
 
 
 @functools.lru_cache(maxsize=256)
-def _segment_jacobian(system: HybridSystem, mode: str, opts: SimOptions,
-                      horizon: float | None) -> ca.Function:
+def _segment_jacobian(
+    system: HybridSystem, mode: str, opts: SimOptions, horizon: float | None
+) -> ca.Function:
     seg = _segment(system, mode, opts, horizon)
     ins = seg.mx_in()
     xe, dt, ev = seg(*ins)
@@ -51,8 +53,9 @@ def _segment_jacobian(system: HybridSystem, mode: str, opts: SimOptions,
 def _reset_jacobian(system: HybridSystem, index: int) -> ca.Function:
     t, x, p, u = system.t, system.x, system.p, system.u
     r = system.transitions[index].reset
-    return ca.Function("reset_jac", [t, x, p, u],
-                       [r, ca.jacobian(r, x), ca.jacobian(r, p), ca.jacobian(r, t)])
+    return ca.Function(
+        "reset_jac", [t, x, p, u], [r, ca.jacobian(r, x), ca.jacobian(r, p), ca.jacobian(r, t)]
+    )
 
 
 @functools.lru_cache(maxsize=256)
@@ -88,8 +91,7 @@ def _vector(system, kind, values, from_names) -> np.ndarray:
         return from_names(values)
     vec = np.asarray(values, dtype=float).ravel()
     if vec.size != size:
-        raise ModelError(f"{kind} vector of {system.name} must have {size} entries, got "
-                         f"{vec.size}")
+        raise ModelError(f"{kind} vector of {system.name} must have {size} entries, got {vec.size}")
     if not np.all(np.isfinite(vec)):
         raise ModelError(f"{kind} vector contains NaN or infinite values: {vec}")
     return vec
@@ -143,8 +145,7 @@ def simulate(
         trajectory so far.
     """
     opts = options or SimOptions()
-    x0, p, u, mode, horizon = resolve_run(system, init, params, inputs, mode, t_final,
-                                          until, t_max)
+    x0, p, u, mode, horizon = resolve_run(system, init, params, inputs, mode, t_final, until, t_max)
     stop = set(system.events_named(until)) if until is not None else set()
     step_horizon = horizon if opts.max_step is not None else None  # segment cache key
     t, x = 0.0, x0.copy()
@@ -157,13 +158,13 @@ def simulate(
         H = horizon - t
         if chain is not None:
             fn = _segment_jacobian(system, mode, opts, step_horizon)
-            xe, dt, ev, J = (np.array(o, dtype=float)
-                             for o in _call(fn, system, mode, t, x, p, u, H))
+            xe, dt, ev, J = (
+                np.array(o, dtype=float) for o in _call(fn, system, mode, t, x, p, u, H)
+            )
             chain.through_segment(J, fixed_final_time=until is None)
         else:
             fn = _segment(system, mode, opts, step_horizon)
-            xe, dt, ev = (np.array(o, dtype=float)
-                          for o in _call(fn, system, mode, t, x, p, u, H))
+            xe, dt, ev = (np.array(o, dtype=float) for o in _call(fn, system, mode, t, x, p, u, H))
         xe, dt, ev = xe.ravel(), float(dt.item()), round(float(ev.item()))
         segments.append((mode, t, x, dt))
         t = t + dt
@@ -171,22 +172,40 @@ def simulate(
             raise SimulationError(
                 f"{system.name}: the state became non-finite in mode {mode!r} near t={t:.6g}",
                 status="non_finite",
-                partial=_finish(system, segments, events, p, u, x0, x, t, mode, "non_finite",
-                                opts, dense, None))
+                partial=_finish(
+                    system, segments, events, p, u, x0, x, t, mode, "non_finite", opts, dense, None
+                ),
+            )
         if ev < 0:  # horizon reached
             x = xe
             if until is not None:
-                traj = _finish(system, segments, events, p, u, x0, x, t, mode,
-                               "event_not_reached", opts, dense, None)
+                traj = _finish(
+                    system,
+                    segments,
+                    events,
+                    p,
+                    u,
+                    x0,
+                    x,
+                    t,
+                    mode,
+                    "event_not_reached",
+                    opts,
+                    dense,
+                    None,
+                )
                 raise SimulationError(
                     f"{system.name}: event {until!r} was not reached before t_max={horizon:g} "
                     f"s (ended in mode {mode!r}); raise t_max or check the initial state",
-                    status="event_not_reached", partial=traj)
+                    status="event_not_reached",
+                    partial=traj,
+                )
             break
         tr = system.transitions[ev]
         if chain is not None:
-            r, Rx, Rp, Rt = (np.array(v, dtype=float) for v in
-                             _reset_jacobian(system, ev)(t, xe, p, u))
+            r, Rx, Rp, Rt = (
+                np.array(v, dtype=float) for v in _reset_jacobian(system, ev)(t, xe, p, u)
+            )
             x = r.ravel()
             chain.through_reset(Rx, Rp, Rt)
         else:
@@ -202,13 +221,17 @@ def simulate(
             break
         mode = tr.target
         if len(events) >= opts.max_events:
-            traj = _finish(system, segments, events, p, u, x0, x, t, mode, "zeno", opts,
-                           dense, None)
+            traj = _finish(
+                system, segments, events, p, u, x0, x, t, mode, "zeno", opts, dense, None
+            )
             raise SimulationError(
                 f"{system.name}: more than max_events={opts.max_events} events before "
                 f"t={t:.6g} s (Zeno behaviour: events accumulate); last events "
                 f"{[e.name for e in events[-3:]]}. Raise SimOptions.max_events if this is "
-                f"intended.", status="zeno", partial=traj)
+                f"intended.",
+                status="zeno",
+                partial=traj,
+            )
     sens = chain.result(free_final_time=until is not None) if chain is not None else None
     return _finish(system, segments, events, p, u, x0, x, t, mode, status, opts, dense, sens)
 
@@ -232,8 +255,12 @@ class _SensitivityChain:
     def through_segment(self, J: np.ndarray, *, fixed_final_time: bool) -> None:
         nx, npar = self.nx, self.npar
         dH = -self.Jt if fixed_final_time else np.zeros_like(self.Jt)
-        d = (J[:, :nx] @ self.Jx + J[:, nx:nx + npar] @ self.dp
-             + np.outer(J[:, nx + npar], self.Jt) + np.outer(J[:, nx + npar + 1], dH))
+        d = (
+            J[:, :nx] @ self.Jx
+            + J[:, nx : nx + npar] @ self.dp
+            + np.outer(J[:, nx + npar], self.Jt)
+            + np.outer(J[:, nx + npar + 1], dH)
+        )
         self.Jx, self.Jt = d[:nx], self.Jt + d[nx]
 
     def through_reset(self, Rx: np.ndarray, Rp: np.ndarray, Rt: np.ndarray) -> None:
@@ -244,8 +271,9 @@ class _SensitivityChain:
         nx = self.nx
         E = np.array(self.event_times).reshape(len(self.event_times), nx + self.npar)
         tf = self.Jt if free_final_time else np.zeros_like(self.Jt)
-        return Sensitivities(self.Jx[:, :nx], self.Jx[:, nx:], tf[:nx], tf[nx:], E[:, :nx],
-                             E[:, nx:])
+        return Sensitivities(
+            self.Jx[:, :nx], self.Jx[:, nx:], tf[:nx], tf[nx:], E[:, :nx], E[:, nx:]
+        )
 
 
 def _call(fn, system, mode, t, x, p, u, H):
@@ -256,7 +284,9 @@ def _call(fn, system, mode, t, x, p, u, H):
         raise SimulationError(
             f"{system.name}: the integrator failed in mode {mode!r} starting at t={t:.6g} "
             f"({msg}). Try SimOptions(method='rosenbrock') for stiff contacts, or looser "
-            f"tolerances.", status="integrator_failed") from None
+            f"tolerances.",
+            status="integrator_failed",
+        ) from None
 
 
 def _finish(system, segments, events, p, u, x0, xf, tf, mode, status, opts, dense, sens):
@@ -266,8 +296,11 @@ def _finish(system, segments, events, p, u, x0, xf, tf, mode, status, opts, dens
         xs.append(np.asarray(xstart, dtype=float).ravel())
         ms.append(seg_mode)
         if dense and dt > 0:
-            chunks = 1 if opts.dense_dt is None else max(
-                1, math.ceil(dt / (opts.samples * opts.dense_dt)))
+            chunks = (
+                1
+                if opts.dense_dt is None
+                else max(1, math.ceil(dt / (opts.samples * opts.dense_dt)))
+            )
             h = dt / chunks
             xc, tc = np.asarray(xstart, dtype=float).ravel(), t0
             for _ in range(chunks):
@@ -282,8 +315,18 @@ def _finish(system, segments, events, p, u, x0, xf, tf, mode, status, opts, dens
     xs.append(np.asarray(xf, dtype=float))
     ms.append(mode)
     return Trajectory(
-        system=system, t=np.array(ts), x=np.array(xs).reshape(len(ts), system.nx),
-        mode=tuple(ms), events=tuple(events), params=p, inputs=u, x0=x0,
-        final_state=np.asarray(xf, dtype=float), t_final=float(tf), final_mode=mode,
-        status=status, sensitivities=sens,
-        stats={"segments": len(segments) - len(events), "events": len(events)})
+        system=system,
+        t=np.array(ts),
+        x=np.array(xs).reshape(len(ts), system.nx),
+        mode=tuple(ms),
+        events=tuple(events),
+        params=p,
+        inputs=u,
+        x0=x0,
+        final_state=np.asarray(xf, dtype=float),
+        t_final=float(tf),
+        final_mode=mode,
+        status=status,
+        sensitivities=sens,
+        stats={"segments": len(segments) - len(events), "events": len(events)},
+    )

@@ -20,8 +20,7 @@ class Event:
     index: int  # global transition index in ``system.transitions``
 
     def as_dict(self) -> dict:
-        return {"name": self.name, "time": self.time, "source": self.source,
-                "target": self.target}
+        return {"name": self.name, "time": self.time, "source": self.source, "target": self.target}
 
 
 @dataclass(frozen=True)

@@ -61,8 +61,9 @@ def point_names(system: HybridSystem) -> list[str]:
     return [n[:-2] for n in outputs if n.endswith("_x") and f"{n[:-2]}_z" in outputs]
 
 
-def frame_indices(t: np.ndarray, *, fps: float, max_frames: int,
-                  min_frames: int = 30) -> tuple[np.ndarray, np.ndarray]:
+def frame_indices(
+    t: np.ndarray, *, fps: float, max_frames: int, min_frames: int = 30
+) -> tuple[np.ndarray, np.ndarray]:
     """Frame times, shape ``(F,)``, uniform on ``[t[0], t[-1]]`` with ``F = duration * fps
     + 1`` clipped to ``[min(min_frames, max_frames), max_frames]``, and the index into ``t``
     of the latest sample at or before each frame time, shape ``(F,)``."""
@@ -91,9 +92,15 @@ def point_positions(traj: Trajectory, points: Sequence[str], idx: np.ndarray) ->
     return out
 
 
-def animate_trajectory(traj: Trajectory, path: str | Path, *, fps: float = 20,
-                       max_frames: int = 150, drawing: Drawing | None = None,
-                       dpi: int = 80) -> Path:
+def animate_trajectory(
+    traj: Trajectory,
+    path: str | Path,
+    *,
+    fps: float = 20,
+    max_frames: int = 150,
+    drawing: Drawing | None = None,
+    dpi: int = 80,
+) -> Path:
     """Write a GIF animation of ``traj`` to ``path``.
 
     Parameters
@@ -124,8 +131,9 @@ def animate_trajectory(traj: Trajectory, path: str | Path, *, fps: float = 20,
     if path.suffix.lower() != ".gif":
         raise ModelError(f"animation file must end in .gif, got {str(path)!r}")
     if not (fps > 0 and max_frames >= 2):
-        raise ModelError(f"need fps > 0 and max_frames >= 2, got fps={fps}, "
-                         f"max_frames={max_frames}")
+        raise ModelError(
+            f"need fps > 0 and max_frames >= 2, got fps={fps}, max_frames={max_frames}"
+        )
     system = traj.system
     lines = _resolve_drawing(system, drawing)
     points = list(dict.fromkeys(p for line in lines for p in line))
@@ -138,8 +146,9 @@ def animate_trajectory(traj: Trajectory, path: str | Path, *, fps: float = 20,
     scale = min(AX_MAX[0] / view_x, AX_MAX[1] / span[1])  # inches per metre
     ax_w, ax_h = max(view_x * scale, AX_MIN[0]), max(span[1] * scale, AX_MIN[1])
     fig = new_figure(ax_w + 0.75, ax_h + 0.8)
-    ax = fig.add_axes((0.6 / (ax_w + 0.75), 0.45 / (ax_h + 0.8), ax_w / (ax_w + 0.75),
-                       ax_h / (ax_h + 0.8)))
+    ax = fig.add_axes(
+        (0.6 / (ax_w + 0.75), 0.45 / (ax_h + 0.8), ax_w / (ax_w + 0.75), ax_h / (ax_h + 0.8))
+    )
     ax.set_xlim(lo[0], lo[0] + view_x)
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal", adjustable="box")
@@ -150,10 +159,13 @@ def animate_trajectory(traj: Trajectory, path: str | Path, *, fps: float = 20,
     ax.set_title(system.name, fontsize=9)
     first = points.index(lines[0][0])
     ax.plot(pos[:, first, 0], pos[:, first, 1], color="0.8", lw=0.8, zorder=1)
-    artists = [ax.plot([], [], "o-", color="#1f4e79", lw=2.5, ms=7 if len(line) > 1 else 10,
-                       zorder=3)[0] for line in lines]
-    stamp = ax.text(0.01, 0.97, "", transform=ax.transAxes, va="top", fontsize=8,
-                    family="monospace")
+    artists = [
+        ax.plot([], [], "o-", color="#1f4e79", lw=2.5, ms=7 if len(line) > 1 else 10, zorder=3)[0]
+        for line in lines
+    ]
+    stamp = ax.text(
+        0.01, 0.97, "", transform=ax.transAxes, va="top", fontsize=8, family="monospace"
+    )
     slots = [[points.index(p) for p in line] for line in lines]
     path.parent.mkdir(parents=True, exist_ok=True)
     writer = PillowWriter(fps=fps)
@@ -174,17 +186,21 @@ def _resolve_drawing(system: HybridSystem, drawing: Drawing | None) -> list[list
     available = point_names(system)
     if not lines:
         if not available:
-            raise ModelError(f"{system.name}: nothing to draw: the model has no DRAWING and "
-                             f"no point outputs named <P>_x and <P>_z")
+            raise ModelError(
+                f"{system.name}: nothing to draw: the model has no DRAWING and "
+                f"no point outputs named <P>_x and <P>_z"
+            )
         return [[p] for p in available]
     for line in lines:
         if not line:
             raise ModelError(f"{system.name}: empty polyline in the drawing {lines}")
         for p in line:
             if p not in available:
-                raise ModelError(f"{system.name}: the drawing uses point {p!r}, but the model "
-                                 f"has no outputs {p}_x and {p}_z; points with both: "
-                                 f"{', '.join(available) or '(none)'}")
+                raise ModelError(
+                    f"{system.name}: the drawing uses point {p!r}, but the model "
+                    f"has no outputs {p}_x and {p}_z; points with both: "
+                    f"{', '.join(available) or '(none)'}"
+                )
     return lines
 
 

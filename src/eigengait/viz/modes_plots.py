@@ -38,8 +38,7 @@ def _save(fig: Figure, path: str | Path | None) -> Figure:
     return fig
 
 
-def plot_mode_field(field, path: str | Path | None = None, *, title: str | None = None
-                    ) -> Figure:
+def plot_mode_field(field, path: str | Path | None = None, *, title: str | None = None) -> Figure:
     """One panel per mode: the eigenfrequency [Hz] as a colour map over the grid and the
     first two eigenvector components as line segments (a direction field; for task or
     stance coordinates the components are those of the task space)."""
@@ -57,8 +56,18 @@ def plot_mode_field(field, path: str | Path | None = None, *, title: str | None 
         W = field.eigenvectors[::step, ::step, :, i]
         u, v = W[..., 0], W[..., 1] if W.shape[-1] > 1 else np.zeros_like(W[..., 0])
         norm = np.maximum(np.hypot(u, v), 1e-300)
-        ax.quiver(A[::step, ::step], B[::step, ::step], u / norm, v / norm, pivot="mid",
-                  headwidth=1, headlength=0, headaxislength=0, color="white", width=0.004)
+        ax.quiver(
+            A[::step, ::step],
+            B[::step, ::step],
+            u / norm,
+            v / norm,
+            pivot="mid",
+            headwidth=1,
+            headlength=0,
+            headaxislength=0,
+            color="white",
+            width=0.004,
+        )
         ax.set_xlabel(field.axes[0])
         ax.set_ylabel(field.axes[1])
         comps = ", ".join(field.component_names[:2])
@@ -68,8 +77,9 @@ def plot_mode_field(field, path: str | Path | None = None, *, title: str | None 
     return _save(fig, path)
 
 
-def plot_matching_history(result, path: str | Path | None = None, *,
-                          title: str | None = None) -> Figure:
+def plot_matching_history(
+    result, path: str | Path | None = None, *, title: str | None = None
+) -> Figure:
     """Residual ``|w - w_des|`` and angle per iteration, and the path of the first two
     (joint) variables with the mode at each iterate."""
     fig = new_figure(12.0, 3.6)
@@ -94,15 +104,19 @@ def plot_matching_history(result, path: str | Path | None = None, *,
     ax.set_ylabel(result.variables[cols[1]])
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.suptitle(title or f"{result.model}: modal matching ({result.form}, "
-                 f"{result.coordinates}): {result.status}, residual {result.residual:.2g}",
-                 fontsize=10)
+    fig.suptitle(
+        title
+        or f"{result.model}: modal matching ({result.form}, "
+        f"{result.coordinates}): {result.status}, residual {result.residual:.2g}",
+        fontsize=10,
+    )
     fig.tight_layout()
     return _save(fig, path)
 
 
-def plot_design_history(result, path: str | Path | None = None, *,
-                        title: str | None = None) -> Figure:
+def plot_design_history(
+    result, path: str | Path | None = None, *, title: str | None = None
+) -> Figure:
     """Eq. 8 per iteration, the free parameters (relative to their final values) and the
     final error at every configuration."""
     fig = new_figure(12.0, 3.6)
@@ -115,8 +129,12 @@ def plot_design_history(result, path: str | Path | None = None, *,
     for k, name in enumerate(result.free):
         final = result.history[-1, k]
         scaled = abs(final) > 1e-300
-        ax.plot(result.history[:, k] / (final if scaled else 1.0), "o-",
-                color=_COLORS[k % len(_COLORS)], label=f"{name} / final" if scaled else name)
+        ax.plot(
+            result.history[:, k] / (final if scaled else 1.0),
+            "o-",
+            color=_COLORS[k % len(_COLORS)],
+            label=f"{name} / final" if scaled else name,
+        )
     ax.set_xlabel("iteration")
     ax.set_ylabel("parameter (relative to the final value)")
     ax.legend(fontsize=8)
@@ -129,21 +147,30 @@ def plot_design_history(result, path: str | Path | None = None, *,
     ax.set_ylabel("final error")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.suptitle(title or f"{result.model}: design matching ({result.coordinates}): "
-                 f"{result.status}, max error {result.max_error:.2g}", fontsize=10)
+    fig.suptitle(
+        title
+        or f"{result.model}: design matching ({result.coordinates}): "
+        f"{result.status}, max error {result.max_error:.2g}",
+        fontsize=10,
+    )
     fig.tight_layout()
     return _save(fig, path)
 
 
-def plot_modal_invariance(distances: Sequence, path: str | Path | None = None, *,
-                          labels: Sequence[str] | None = None, title: str | None = None
-                          ) -> Figure:
+def plot_modal_invariance(
+    distances: Sequence,
+    path: str | Path | None = None,
+    *,
+    labels: Sequence[str] | None = None,
+    title: str | None = None,
+) -> Figure:
     """Fig. 4 of the eigenmodes paper, one column per run: the joint path ``(q1, q2)``
     (top), the modal phase portraits ``z_i`` vs ``zd_i`` [deg, deg/s] (middle, needs the
     runs' ``W``) and the distance from the set W of Definition 2 over time (bottom)."""
     distances = list(distances)
-    labels = list(labels) if labels else [d.label or f"run {k + 1}"
-                                          for k, d in enumerate(distances)]
+    labels = (
+        list(labels) if labels else [d.label or f"run {k + 1}" for k, d in enumerate(distances)]
+    )
     fig = new_figure(4.4 * len(distances), 10.0)
     cols = len(distances)
     for c, (d, lab) in enumerate(zip(distances, labels, strict=True)):
@@ -159,36 +186,49 @@ def plot_modal_invariance(distances: Sequence, path: str | Path | None = None, *
         ax = fig.add_subplot(3, cols, cols + c + 1)
         if d.z is not None:
             for i in range(d.z.shape[1]):
-                ax.plot(np.degrees(d.z[:, i]), np.degrees(d.zd[:, i]), lw=0.8,
-                        color=_COLORS[(i + 1) % len(_COLORS)], label=f"z{i + 1}")
+                ax.plot(
+                    np.degrees(d.z[:, i]),
+                    np.degrees(d.zd[:, i]),
+                    lw=0.8,
+                    color=_COLORS[(i + 1) % len(_COLORS)],
+                    label=f"z{i + 1}",
+                )
             ax.legend(fontsize=8)
         ax.set_xlabel("z [deg]")
         ax.set_ylabel("zd [deg/s]")
         ax.grid(alpha=0.3)
         ax = fig.add_subplot(3, cols, 2 * cols + c + 1)
-        ax.semilogy(d.t, np.maximum(d.distance_q, 1e-18), color=_COLORS[0],
-                    label="|Wbar^T (q - q0)|")
-        ax.semilogy(d.t, np.maximum(d.distance_qd, 1e-18), color=_COLORS[1],
-                    label="|Wbar^T qd|")
+        ax.semilogy(
+            d.t, np.maximum(d.distance_q, 1e-18), color=_COLORS[0], label="|Wbar^T (q - q0)|"
+        )
+        ax.semilogy(d.t, np.maximum(d.distance_qd, 1e-18), color=_COLORS[1], label="|Wbar^T qd|")
         ax.set_xlabel("t [s]")
         ax.set_ylabel("distance from W")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-    fig.suptitle(title or f"{distances[0].model}: invariance of the mode (Definition 2)",
-                 fontsize=10)
+    fig.suptitle(
+        title or f"{distances[0].model}: invariance of the mode (Definition 2)", fontsize=10
+    )
     fig.tight_layout()
     return _save(fig, path)
 
 
-def plot_deflection(distances: Sequence, path: str | Path | None = None, *,
-                    labels: Sequence[str] | None = None, unit: str = "mm",
-                    scale: float = 1e3, title: str | None = None) -> Figure:
+def plot_deflection(
+    distances: Sequence,
+    path: str | Path | None = None,
+    *,
+    labels: Sequence[str] | None = None,
+    unit: str = "mm",
+    scale: float = 1e3,
+    title: str | None = None,
+) -> Figure:
     """Fig. 4a of the modal matching paper: the path of the task coordinates (e.g. the
     hip) relative to its start, one curve per run, with each run's desired direction
     as a dashed line ("for perfect matching the hip moves along the dashed line")."""
     distances = list(distances)
-    labels = list(labels) if labels else [d.label or f"run {k + 1}"
-                                          for k, d in enumerate(distances)]
+    labels = (
+        list(labels) if labels else [d.label or f"run {k + 1}" for k, d in enumerate(distances)]
+    )
     fig = new_figure(5.6, 5.0)
     ax = fig.add_subplot(1, 1, 1)
     for k, (d, lab) in enumerate(zip(distances, labels, strict=True)):
@@ -197,8 +237,13 @@ def plot_deflection(distances: Sequence, path: str | Path | None = None, *,
         dev = d.distance_q.max() / max(abs(d.amplitude).max(), 1e-300)
         ax.plot(x[:, 0], x[:, 1], color=color, lw=1.4, label=f"{lab} (deviation {dev:.1%})")
         reach = np.abs(d.amplitude).max() * scale * 1.2
-        ax.plot([-reach * d.w[0], reach * d.w[0]], [-reach * d.w[1], reach * d.w[1]], "--",
-                color=color, lw=0.8)
+        ax.plot(
+            [-reach * d.w[0], reach * d.w[0]],
+            [-reach * d.w[1], reach * d.w[1]],
+            "--",
+            color=color,
+            lw=0.8,
+        )
     ax.plot(0, 0, "ko")
     ax.set_xlabel(f"horizontal [{unit}]")
     ax.set_ylabel(f"vertical [{unit}]")

@@ -72,8 +72,13 @@ def energy_drift(traj: Trajectory) -> float | None:
     return float(np.max(np.abs(energy - energy[0])) / max(abs(energy[0]), 1e-12))
 
 
-def plot_trajectory(traj: Trajectory, path: str | Path | None = None, *,
-                    states: Sequence[str] | None = None, title: str | None = None) -> Figure:
+def plot_trajectory(
+    traj: Trajectory,
+    path: str | Path | None = None,
+    *,
+    states: Sequence[str] | None = None,
+    title: str | None = None,
+) -> Figure:
     """Plot states against time with event lines and mode shading.
 
     Parameters
@@ -111,10 +116,15 @@ def plot_trajectory(traj: Trajectory, path: str | Path | None = None, *,
     visited = {mode for mode, _, _ in runs}
     modes = list(system.mode_names)  # colour by declaration order, list the visited ones
     event_names = list(dict.fromkeys(e.name for e in traj.events))
-    handles = [Patch(color=_MODE_COLORS[i % len(_MODE_COLORS)], label=f"mode {m}")
-               for i, m in enumerate(modes) if len(modes) > 1 and m in visited]
-    handles += [Line2D([], [], color=_EVENT_COLORS[i % len(_EVENT_COLORS)], ls="--",
-                       label=name) for i, name in enumerate(event_names)]
+    handles = [
+        Patch(color=_MODE_COLORS[i % len(_MODE_COLORS)], label=f"mode {m}")
+        for i, m in enumerate(modes)
+        if len(modes) > 1 and m in visited
+    ]
+    handles += [
+        Line2D([], [], color=_EVENT_COLORS[i % len(_EVENT_COLORS)], ls="--", label=name)
+        for i, name in enumerate(event_names)
+    ]
     legend_cols = min(len(handles), 5 if ncols == 2 else 3) or 1
     header = 0.4 + 0.22 * math.ceil(len(handles) / legend_cols)  # title + legend, inches
     fig = new_figure(PANEL_WIDTH * ncols, PANEL_HEIGHT * nrows + header + 0.5)
@@ -124,33 +134,51 @@ def plot_trajectory(traj: Trajectory, path: str | Path | None = None, *,
     for ax, panel in zip(axes, panels, strict=False):
         if len(modes) > 1:
             for mode, t0, t1 in runs:
-                ax.axvspan(t0, t1, color=_MODE_COLORS[modes.index(mode) % len(_MODE_COLORS)],
-                           lw=0, zorder=0)
+                ax.axvspan(
+                    t0,
+                    t1,
+                    color=_MODE_COLORS[modes.index(mode) % len(_MODE_COLORS)],
+                    lw=0,
+                    zorder=0,
+                )
         for ev in traj.events:
             color = _EVENT_COLORS[event_names.index(ev.name) % len(_EVENT_COLORS)]
             ax.axvline(ev.time, color=color, lw=0.8, ls="--", alpha=0.8, zorder=1)
         if panel == "energy" and energy is not None:
             ax.plot(traj.t, energy - energy[0], color="k", lw=1.2, zorder=2)
             ax.set_ylabel("energy - E0")
-            ax.text(0.01, 0.95, f"E0 = {energy[0]:.6g}", transform=ax.transAxes, va="top",
-                    fontsize=7)
+            ax.text(
+                0.01, 0.95, f"E0 = {energy[0]:.6g}", transform=ax.transAxes, va="top", fontsize=7
+            )
         else:
             ax.plot(traj.t, traj.state(panel), color="k", lw=1.2, zorder=2)
             unit = units.get(panel, "")
             ax.set_ylabel(f"{panel} [{unit}]" if unit else panel)
         ax.grid(True, lw=0.3, alpha=0.6)
         ax.margins(x=0)
-    for ax in axes[len(panels):]:
+    for ax in axes[len(panels) :]:
         ax.set_visible(False)
-    for ax in axes[max(0, len(panels) - ncols):len(panels)]:
+    for ax in axes[max(0, len(panels) - ncols) : len(panels)]:
         ax.set_xlabel("t [s]")
         ax.xaxis.set_tick_params(labelbottom=True)
     if handles:
-        fig.legend(handles=handles, loc="upper center", ncol=legend_cols, fontsize=8,
-                   frameon=False, bbox_to_anchor=(0.5, 1 - 0.3 / height))
+        fig.legend(
+            handles=handles,
+            loc="upper center",
+            ncol=legend_cols,
+            fontsize=8,
+            frameon=False,
+            bbox_to_anchor=(0.5, 1 - 0.3 / height),
+        )
     fig.suptitle(title or _default_title(traj), fontsize=10, y=1 - 0.08 / height)
-    fig.subplots_adjust(top=1 - (header + 0.05) / height, bottom=0.5 / height,
-                        left=0.1 if ncols == 2 else 0.14, right=0.98, hspace=0.25, wspace=0.3)
+    fig.subplots_adjust(
+        top=1 - (header + 0.05) / height,
+        bottom=0.5 / height,
+        left=0.1 if ncols == 2 else 0.14,
+        right=0.98,
+        hspace=0.25,
+        wspace=0.3,
+    )
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=DPI)
@@ -158,5 +186,7 @@ def plot_trajectory(traj: Trajectory, path: str | Path | None = None, *,
 
 
 def _default_title(traj: Trajectory) -> str:
-    return (f"{traj.system.name}: {traj.status}, t_final = {traj.t_final:.4g} s, "
-            f"{len(traj.events)} event{'s' if len(traj.events) != 1 else ''}")
+    return (
+        f"{traj.system.name}: {traj.status}, t_final = {traj.t_final:.4g} s, "
+        f"{len(traj.events)} event{'s' if len(traj.events) != 1 else ''}"
+    )
