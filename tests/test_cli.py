@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 
 from eigengait import robots
+from eigengait.cli import demo_reproductions
+from eigengait.cli.demo import demo_text, run_demo
 from eigengait.cli.main import main, parse_assignments
 from eigengait.errors import ModelError
 from eigengait.robots import bouncing_ball
@@ -351,11 +353,20 @@ def test_demo_quick_writes_index_figures_and_animations(capsys, tmp_path):
         assert (tmp_path / r["png"]).stat().st_size > 1000
         assert (tmp_path / r["gif"]).stat().st_size > 1000
     page = (tmp_path / "index.html").read_text()
-    assert page.count("<tr class=") == len(doc["runs"])
+    runs_part, repro_part = page.split('<h2 id="reproductions">')
+    assert runs_part.count("<tr class=") == len(doc["runs"])
     for r in doc["runs"]:
         assert f"src='{r['png']}'" in page and f"src='{r['gif']}'" in page
     slip = next(r for r in doc["runs"] if r["model"] == "slip")
     assert slip["energy_drift"] < 1e-8 and slip["events"] >= 3
+    # --quick runs the one cheap reproduction: eigenmodes Fig. 4
+    (rec,) = doc["reproductions"]
+    assert rec["key"] == "eigenmodes_fig4" and rec["error"] is None
+    assert doc["reproductions_ok"] == 1 and doc["reproductions_failed"] == 0
+    assert rec["total"] >= 4 and rec["passed"] == rec["total"]
+    assert (tmp_path / "eigenmodes-fig4.png").stat().st_size > 10_000
+    assert "src='eigenmodes-fig4.png'" in repro_part
+    assert repro_part.count("<td>pass</td>") == rec["total"]
 
 
 def test_demo_skips_broken_models(capsys, tmp_path, fake_models):
@@ -376,4 +387,102 @@ def test_demo_skips_broken_models(capsys, tmp_path, fake_models):
     assert "no SCENARIOS" in skipped["fake_robot"]
     assert "unknown model" in skipped["nope"]
     assert [r["model"] for r in doc["runs"]] == ["bouncing_ball"]
+    assert doc["reproductions"] == []  # none needs only the models asked for
     assert "broken_robot" in (tmp_path / "index.html").read_text()
+
+
+# the reproductions, each run directly with small sizes where it has a grid
+TINY = {
+    "slip_stability_map": dict(n=6, forward_steps=10),
+    "compass_gait_basin": dict(n=8, n_steps=30),
+}
+
+
+@pytest.mark.parametrize("key", [r.key for r in demo_reproductions.REPRODUCTIONS])
+def test_demo_reproduction_rows_and_figures(tmp_path, key):
+    """Every reproduction computes rows that hold (a value, a published value or
+    statement, a pass flag) and writes its figures."""
+    repro = {r.key: r for r in demo_reproductions.REPRODUCTIONS}[key]
+    rec = demo_reproductions.run_reproduction(tmp_path, repro, **TINY.get(key, {}))
+    assert rec["error"] is None, rec["error"]
+    assert rec["total"] >= 2 and rec["passed"] == rec["total"], [
+        (r["quantity"], r["ours"]) for r in rec["rows"] if not r["ok"]
+    ]
+    for r in rec["rows"]:
+        assert r["ours"] is not None and r["published"] is not None and r["source"], r
+        if r["compare"] != "check":
+            assert np.isfinite(r["ours"]), r
+    assert rec["figures"]
+    for f in rec["figures"]:
+        assert f.endswith(".png") and (tmp_path / f).stat().st_size > 10_000
+    assert demo_reproductions.reproduction_ok(rec)
+
+
+def test_demo_reproduction_values(tmp_path):
+    """The tiny SLIP map and the compass gait: numbers beside the published ones."""
+    by_key = {r.key: r for r in demo_reproductions.REPRODUCTIONS}
+    rec = demo_reproductions.run_reproduction(tmp_path, by_key["compass_gait"])
+    rows = {r["quantity"]: r for r in rec["rows"]}
+    step = rows["compass.step_time (phid = -0.1)"]
+    assert step["published"] == 3.853 and abs(step["ours"] - 3.853) < 1e-3
+    assert abs(rows["compass.theta0 (phid = -0.1)"]["ours"] - 0.1534) < 1e-3
+    assert abs(rows["compass.flip_phid (fast retraction)"]["ours"] + 0.1853) < 2e-3
+    rec = demo_reproductions.run_reproduction(
+        tmp_path, by_key["slip_stability_map"], n=6, forward_steps=10
+    )
+    rows = {r["quantity"]: r for r in rec["rows"]}
+    assert rows["slip_map.floquet_vs_forward_agreement"]["ours"] == 1.0
+    assert rows["slip_map.stable_grid_points"]["ours"] >= 1
+
+
+def test_demo_reports_a_failing_reproduction_and_goes_on(tmp_path, monkeypatch):
+    def broken(out):
+        raise RuntimeError("no gait here")
+
+    def failing_row(out):
+        bad = demo_reproductions.row("x", float("nan"), 0.0, tolerance=1.0)
+        good = demo_reproductions.row("y", 1.0, 1.0, tolerance=0.0)
+        return [bad, good], ["missing.png"]
+
+    fakes = (
+        demo_reproductions.Reproduction("boom", "Broken", "nobody", ("slip",), broken),
+        demo_reproductions.Reproduction("nan", "Non-finite", "nobody", ("slip",), failing_row),
+    )
+    monkeypatch.setattr(demo_reproductions, "REPRODUCTIONS", fakes)
+    summary = run_demo(
+        tmp_path,
+        quick=True,
+        models=["bouncing_ball"],
+        progress=False,
+        reproductions=["boom", "nan"],
+    )
+    assert summary["failed"] == 0 and len(summary["runs"]) == 1  # the simulations still ran
+    assert summary["reproductions_ok"] == 0 and summary["reproductions_failed"] == 2
+    boom, nan = summary["reproductions"]
+    assert boom["error"].startswith("RuntimeError: no gait here") and boom["rows"] == []
+    assert [r["ok"] for r in nan["rows"]] == [False, True] and "missing.png" in nan["error"]
+    page = (tmp_path / "index.html").read_text()
+    assert "error: RuntimeError: no gait here" in page and "<td>FAIL</td>" in page
+    doc = json.loads((tmp_path / "summary.json").read_text())  # strict JSON: NaN -> null
+    assert doc["reproductions"][1]["rows"][0]["ours"] is None
+    assert "boom: 0/0 rows pass" in demo_text(summary)
+    with pytest.raises(ValueError, match="unknown reproduction"):
+        run_demo(tmp_path, progress=False, reproductions=["nope"])
+
+
+def test_demo_reproduction_plan():
+    keys = [r.key for r in demo_reproductions.REPRODUCTIONS]
+    assert [r.key for r in demo_reproductions.reproduction_plan()] == keys
+    assert [r.key for r in demo_reproductions.reproduction_plan(quick=True)] == ["eigenmodes_fig4"]
+    plan = demo_reproductions.reproduction_plan(models=["slip", "compass_gait"])
+    assert [r.key for r in plan] == [
+        "slip_family",
+        "slip_stability_map",
+        "compass_gait",
+        "compass_gait_basin",
+    ]
+    assert demo_reproductions.reproduction_plan(keys=[]) == []
+    row = demo_reproductions.row("q", 0.5, 1.0, compare="at_least")
+    assert not row["ok"] and demo_reproductions.format_tolerance(row) == ">= 1"
+    with pytest.raises(ValueError, match="ok="):
+        demo_reproductions.row("q", "text", "statement", compare="check")

@@ -1,4 +1,5 @@
-"""``eigengait demo``: flagship simulations of the model zoo with figures and animations.
+"""``eigengait demo``: flagship simulations of the model zoo with figures and animations,
+and the paper reproductions of the modes and orbits layers.
 
 Every zoo model's ``SCENARIOS`` are run (``--quick``: the first scenario of the three
 flagship models only, with short animations). Each run writes a PNG of its states against
@@ -6,6 +7,12 @@ time and a GIF animation; ``index.html`` shows them with a table of every run (m
 scenario, status, events, final time, energy drift, checks) and ``summary.json`` holds the
 same table as data. A model whose module fails to import, or a run that fails, is listed
 with its reason and the demo goes on.
+
+Then the reproductions of :mod:`eigengait.cli.demo_reproductions` run (``--quick``: only
+the cheap eigenmodes Fig. 4; ``--models``: those whose models were all asked for): their
+figures and a paper-vs-eigengait table (quantity, eigengait value, published value,
+tolerance, pass) go into ``index.html`` and ``summary.json`` (``reproductions``). A
+reproduction that fails is reported with its error and the demo goes on.
 """
 
 from __future__ import annotations
@@ -67,13 +74,23 @@ def run_demo(
     quick: bool = False,
     models: Sequence[str] | None = None,
     progress: bool = True,
+    reproductions: Sequence[str] | None = None,
 ) -> dict:
     """Run the demo into the directory ``out``; returns the summary (also written to
-    ``out/summary.json``, with ``out/index.html``)."""
+    ``out/summary.json``, with ``out/index.html``). ``reproductions``: keys of the
+    reproductions to run (``[]``: none; default: see
+    :func:`~eigengait.cli.demo_reproductions.reproduction_plan`)."""
+    from eigengait.cli.demo_reproductions import (
+        reproduction_ok,
+        reproduction_plan,
+        run_reproduction,
+    )
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     plan, skipped = demo_plan(quick=quick, models=models)
+    repro_plan = reproduction_plan(quick=quick, models=models, keys=reproductions)
     cache: dict = {}
     runs = []
     bar = tqdm(plan, desc="eigengait demo", unit="run", disable=not progress, leave=True)
@@ -81,6 +98,13 @@ def run_demo(
         bar.set_postfix_str(f"{name}/{scen}")
         runs.append(_run_one(out, name, scen, spec, cache, QUICK_FRAMES if quick else MAX_FRAMES))
     bar.close()
+    repros = []
+    if repro_plan:
+        bar = tqdm(repro_plan, desc="reproductions", unit="repro", disable=not progress, leave=True)
+        for repro in bar:
+            bar.set_postfix_str(repro.key)
+            repros.append(run_reproduction(out, repro))
+        bar.close()
     summary = {
         "eigengait_version": __version__,
         "quick": quick,
@@ -89,6 +113,9 @@ def run_demo(
         "skipped": skipped,
         "ok": sum(r["error"] is None for r in runs),
         "failed": sum(r["error"] is not None for r in runs),
+        "reproductions": repros,
+        "reproductions_ok": sum(reproduction_ok(r) for r in repros),
+        "reproductions_failed": sum(not reproduction_ok(r) for r in repros),
         "wall_time": time.perf_counter() - start,
     }
     from eigengait.cli.main import jsonable
@@ -234,6 +261,14 @@ def render_index(summary: Mapping) -> str:
     skipped = "".join(
         f"<li><b>{esc(s['model'])}</b>: {esc(s['reason'])}</li>" for s in summary["skipped"]
     )
+    repros = summary.get("reproductions", [])
+    repro_html = render_reproductions(repros) if repros else ""
+    repro_count = (
+        f", <a href='#reproductions'>{summary['reproductions_ok']} of {len(repros)} paper "
+        "reproductions</a> hold"
+        if repros
+        else ""
+    )
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>eigengait demo</title>
 <style>
@@ -241,22 +276,83 @@ body {{ font-family: sans-serif; margin: 1.5em; color: #222; }}
 table {{ border-collapse: collapse; font-size: 0.9em; }}
 th, td {{ border: 1px solid #ccc; padding: 0.25em 0.5em; text-align: left; }}
 th {{ background: #eef; }} tr.bad td {{ background: #fde8e8; }}
+tr.group th {{ background: #dde; text-align: left; }}
+td small {{ color: #666; }}
 .media img {{ max-width: 48%; vertical-align: top; margin: 0.2em; border: 1px solid #ddd; }}
 </style></head><body>
 <h1>eigengait demo</h1>
 <p>eigengait {esc(summary["eigengait_version"])}{" (quick)" if summary["quick"] else ""}:
 {summary["ok"]} runs finished, {summary["failed"]} failed, {len(summary["skipped"])} models
-skipped, {summary["wall_time"]:.1f} s. Energy drift is max |E(t) - E(0)| / |E(0)| along the
-run; it is a check only for conservative scenarios. Data: <a href="summary.json">summary.json</a>.
+skipped{repro_count}, {summary["wall_time"]:.1f} s. Energy drift is max |E(t) - E(0)| /
+|E(0)| along the run; it is a check only for conservative scenarios.
+Data: <a href="summary.json">summary.json</a>.
 </p>
 <table><thead><tr><th>model</th><th>scenario</th><th>status</th><th>events</th>
 <th>event counts</th><th>final time [s]</th><th>E(0)</th><th>energy drift</th>
 <th>checks</th><th>wall time [s]</th></tr></thead>
 <tbody>{"".join(rows)}</tbody></table>
 {f"<h2>Skipped models</h2><ul>{skipped}</ul>" if skipped else ""}
+{repro_html}
 <h2>Figures and animations</h2>
 {"".join(figures)}
 </body></html>
+"""
+
+
+def _cell(value: Any, unit: str) -> str:
+    from eigengait.cli.demo_reproductions import format_value
+
+    text = format_value(value)
+    numeric = isinstance(value, int | float) and not isinstance(value, bool)
+    return f"{text} {unit}" if unit and numeric and text else text
+
+
+def render_reproductions(records: Sequence[Mapping]) -> str:
+    """The HTML section of the paper reproductions: one table (a header row per
+    reproduction, then its rows or its error) and the figures of each."""
+    from eigengait.cli.demo_reproductions import format_tolerance, reproduction_ok
+
+    esc = html.escape
+    body = []
+    for rec in records:
+        state = "ok" if reproduction_ok(rec) else "FAILED"
+        body.append(
+            f"<tr class='group'><th colspan='6' id='repro-{esc(rec['key'])}'>"
+            f"{esc(rec['title'])} <small>({esc(rec['paper'])}; {rec['passed']}/{rec['total']}"
+            f" rows pass, {_fmt(rec['wall_time'], '.1f')} s: {state})</small></th></tr>"
+        )
+        for r in rec["rows"]:
+            note = f"<br><small>{esc(r['note'])}</small>" if r.get("note") else ""
+            body.append(
+                f"<tr class='{'good' if r['ok'] else 'bad'}'><td>{esc(r['quantity'])}</td>"
+                f"<td>{esc(_cell(r['ours'], r['unit']))}{note}</td>"
+                f"<td>{esc(_cell(r['published'], r['unit']))}</td>"
+                f"<td>{esc(format_tolerance(r))}</td><td>{esc(r['source'])}</td>"
+                f"<td>{'pass' if r['ok'] else 'FAIL'}</td></tr>"
+            )
+        if rec["error"]:
+            body.append(f"<tr class='bad'><td colspan='6'>error: {esc(rec['error'])}</td></tr>")
+    figures = []
+    for rec in records:
+        media = "".join(
+            f"<a href='{esc(f)}'><img src='{esc(f)}' alt='{esc(f)}'></a>" for f in rec["figures"]
+        )
+        if media:
+            figures.append(
+                f"<section><h3>{esc(rec['title'])}</h3><div class='media'>{media}</div></section>"
+            )
+    passed = sum(r["passed"] for r in records)
+    total = sum(r["total"] for r in records)
+    ok = sum(reproduction_ok(r) for r in records)
+    return f"""<h2 id="reproductions">Paper reproductions</h2>
+<p>{ok} of {len(records)} reproductions hold completely; {passed} of {total} rows pass.
+Every eigengait value is computed in this run. Where the paper or the spec states a result
+without a number, the published column quotes it (tolerance "qualitative"); where the
+reference is eigengait's own documented value, the source says so.</p>
+<table><thead><tr><th>quantity</th><th>eigengait</th><th>published / reference</th>
+<th>tolerance</th><th>source</th><th>pass</th></tr></thead>
+<tbody>{"".join(body)}</tbody></table>
+{"".join(figures)}
 """
 
 
@@ -278,5 +374,18 @@ def demo_text(summary: Mapping) -> str:
             f" - {state}"
         )
     lines += [f"  skipped {s['model']}: {s['reason']}" for s in summary["skipped"]]
+    repros = summary.get("reproductions", [])
+    if repros:
+        lines.append(
+            f"reproductions: {summary['reproductions_ok']} hold, "
+            f"{summary['reproductions_failed']} failed"
+        )
+    for rec in repros:
+        lines.append(
+            f"  {rec['key']}: {rec['passed']}/{rec['total']} rows pass "
+            f"({_fmt(rec['wall_time'], '.1f')} s)"
+            + (f" - error: {rec['error']}" if rec["error"] else "")
+        )
+        lines += [f"    FAIL {r['quantity']}: {r['ours']}" for r in rec["rows"] if not r["ok"]]
     lines.append(f"wrote {Path(summary['out']) / 'index.html'}")
     return "\n".join(lines)
