@@ -13,8 +13,9 @@ import pytest
 
 from eigengait import robots
 from eigengait.cli import demo_reproductions
+from eigengait.cli.common import parse_assignments
 from eigengait.cli.demo import demo_text, run_demo
-from eigengait.cli.main import main, parse_assignments
+from eigengait.cli.main import main
 from eigengait.errors import ModelError
 from eigengait.robots import bouncing_ball
 

@@ -41,7 +41,7 @@ def demo_plan(
     """The runs ``(model, scenario, spec)`` and the skipped models ``{"model", "reason"}``
     (unknown names, modules that fail to import, modules without ``SCENARIOS``)."""
     from eigengait import robots
-    from eigengait.cli.main import ModelLoadError, load_module
+    from eigengait.cli.common import ModelLoadError, load_module
 
     zoo = robots.names()
     if models is None:
@@ -118,7 +118,7 @@ def run_demo(
         "reproductions_failed": sum(not reproduction_ok(r) for r in repros),
         "wall_time": time.perf_counter() - start,
     }
-    from eigengait.cli.main import jsonable
+    from eigengait.cli.common import jsonable
 
     (out / "summary.json").write_text(json.dumps(jsonable(summary), indent=1, allow_nan=False))
     (out / "index.html").write_text(render_index(summary))
@@ -127,7 +127,7 @@ def run_demo(
 
 def _system(name: str, options: Mapping, cache: dict):
     from eigengait import robots
-    from eigengait.cli.main import ModelLoadError
+    from eigengait.cli.common import ModelLoadError
 
     key = (name, tuple(sorted(options.items())))
     if key not in cache:
@@ -144,7 +144,7 @@ def _system(name: str, options: Mapping, cache: dict):
 
 def _run_one(out: Path, name: str, scen: str, spec: dict, cache: dict, frames: int) -> dict:
     """One scenario: simulate, check, plot and animate; never raises."""
-    from eigengait.cli.main import load_module
+    from eigengait.cli.common import load_module
     from eigengait.sim import SimOptions, simulate
     from eigengait.viz import animate_trajectory, plot_trajectory
     from eigengait.viz.plots import energy_samples

@@ -24,7 +24,6 @@ import argparse
 import contextlib
 import io
 import json
-import math
 import os
 import sys
 import traceback
@@ -36,151 +35,23 @@ from typing import Any
 import numpy as np
 
 from eigengait import __version__
-from eigengait.errors import ModelError, SimulationError, unknown_name
+from eigengait.cli.common import (
+    PROG,
+    ModelLoadError,
+    UsageError,
+    build_model,
+    check_names,
+    jsonable,
+    load_module,
+    parse_assignments,
+    parse_options,
+    summary_line,
+)
+from eigengait.errors import SimulationError
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_SIMULATION, EXIT_MODEL = 0, 1, 2, 3, 4
-PROG = "eigengait"
 
 
-class UsageError(ModelError):
-    """A malformed command line (reported like any bad input, exit code 2)."""
-
-
-class ModelLoadError(RuntimeError):
-    """A zoo module failed to import or its ``build`` failed (exit code 4)."""
-
-
-# -- parsing helpers ----------------------------------------------------------------------
-def parse_assignments(texts: Sequence[str] | None, flag: str) -> dict[str, float]:
-    """``["a=1,b=2", "c=3"]`` -> ``{"a": 1.0, "b": 2.0, "c": 3.0}``; values must be finite
-    numbers and names may appear once."""
-    out: dict[str, float] = {}
-    for text in texts or ():
-        for item in text.split(","):
-            item = item.strip()
-            if not item:
-                continue
-            key, sep, value = item.partition("=")
-            key, value = key.strip(), value.strip()
-            if not sep or not key or not value:
-                raise UsageError(f"{flag}: expected name=value, got {item!r}")
-            if key in out:
-                raise UsageError(f"{flag}: {key!r} is given twice")
-            try:
-                num = float(value)
-            except ValueError:
-                raise UsageError(
-                    f"{flag}: value of {key!r} must be a number, got {value!r}"
-                ) from None
-            if not math.isfinite(num):
-                raise UsageError(f"{flag}: value of {key!r} must be a finite number, got {value!r}")
-            out[key] = num
-    return out
-
-
-def parse_options(texts: Sequence[str] | None) -> dict[str, str]:
-    """``["ground=rigid", "a=b,c=d"]`` -> ``{"ground": "rigid", "a": "b", "c": "d"}``."""
-    out: dict[str, str] = {}
-    for text in texts or ():
-        for item in text.split(","):
-            item = item.strip()
-            if not item:
-                continue
-            key, sep, value = item.partition("=")
-            if not sep or not key.strip() or not value.strip():
-                raise UsageError(f"--option: expected key=value, got {item!r}")
-            if key.strip() in out:
-                raise UsageError(f"--option: {key.strip()!r} is given twice")
-            out[key.strip()] = value.strip()
-    return out
-
-
-def check_names(kind: str, flag: str, given: Mapping[str, float], valid: Sequence[str]) -> None:
-    """Raise a :class:`ModelError` naming the flag for a name that is not in ``valid``."""
-    for key in given:
-        if key not in valid:
-            raise ModelError(f"{flag}: {unknown_name(kind, key, valid)}")
-
-
-def jsonable(obj: Any) -> Any:
-    """Convert numpy values, tuples and non-finite floats (to ``None``) for strict JSON."""
-    if isinstance(obj, Mapping):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple | set | frozenset):
-        return [jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return jsonable(obj.item())
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if obj is None or isinstance(obj, bool | int | str):
-        return obj
-    return str(obj)
-
-
-# -- zoo access -----------------------------------------------------------------------------
-def load_module(name: str) -> ModuleType:
-    """The zoo module of ``name``: :class:`ModelError` if unknown, :class:`ModelLoadError`
-    if it fails to import."""
-    from eigengait import robots
-
-    if name not in robots.names():
-        raise unknown_name("model", name, robots.names())
-    try:
-        return robots.module(name)
-    except Exception as err:
-        raise ModelLoadError(
-            f"model {name!r} could not be imported: {type(err).__name__}: {err}"
-        ) from err
-
-
-def resolve_options(name: str, module: ModuleType, given: Mapping[str, str]) -> dict:
-    """Match ``--option`` strings against the module's ``OPTIONS`` (allowed values)."""
-    allowed = getattr(module, "OPTIONS", {}) or {}
-    out = {}
-    for key, text in given.items():
-        if not allowed:
-            raise ModelError(f"--option: model {name!r} has no build options (got {key!r})")
-        if key not in allowed:
-            raise ModelError(f"--option: {unknown_name('option', key, allowed)} (model {name!r})")
-        choices = allowed[key]
-        if isinstance(choices, list | tuple | set | frozenset):
-            match = [c for c in choices if str(c).lower() == text.lower()]
-            if not match:
-                raise ModelError(
-                    f"--option: {key}={text!r} is not allowed for model {name!r}; "
-                    f"choices: {', '.join(map(str, choices))}"
-                )
-            out[key] = match[0]
-        else:
-            out[key] = text
-    return out
-
-
-def build_model(name: str, options: Mapping[str, str] | None = None):
-    """Import and build the zoo model ``name`` with ``--option`` strings; returns
-    ``(system, module, resolved_options)``."""
-    module = load_module(name)
-    opts = resolve_options(name, module, options or {})
-    try:
-        system = module.build(**opts)
-    except ModelError:
-        raise
-    except Exception as err:
-        raise ModelLoadError(
-            f"model {name!r} failed to build with options {opts}: {type(err).__name__}: {err}"
-        ) from err
-    return system, module, opts
-
-
-def summary_line(module: ModuleType) -> str:
-    """The first paragraph of a module docstring, on one line."""
-    doc = (module.__doc__ or "").strip()
-    return " ".join(doc.split("\n\n")[0].split())
-
-
-# -- commands -------------------------------------------------------------------------------
 def cmd_models(args: argparse.Namespace) -> tuple[dict, str]:
     from eigengait import robots
 

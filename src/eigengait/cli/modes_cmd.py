@@ -27,7 +27,7 @@ _PLOT_EXT = (".png", ".svg", ".pdf")
 # -- parsing --------------------------------------------------------------------------------
 def _vector(text: str | None, flag: str) -> np.ndarray | None:
     """``"0.5,-1"`` -> ``array([0.5, -1.0])``."""
-    from eigengait.cli.main import UsageError
+    from eigengait.cli.common import UsageError
 
     if text is None:
         return None
@@ -42,7 +42,7 @@ def _vector(text: str | None, flag: str) -> np.ndarray | None:
 
 def _configs(texts: list[str] | None) -> list[dict[str, float]]:
     """``["q1=0,q2=1;q1=0.1,q2=1"]`` -> one mapping per ``;``-separated configuration."""
-    from eigengait.cli.main import UsageError, parse_assignments
+    from eigengait.cli.common import UsageError, parse_assignments
 
     out = []
     for text in texts or ():
@@ -57,7 +57,7 @@ def _configs(texts: list[str] | None) -> list[dict[str, float]]:
 
 def _bounds(texts: list[str] | None) -> dict[str, tuple[float | None, float | None]]:
     """``["m_l=0:,k2=1:3"]`` -> ``{"m_l": (0, None), "k2": (1, 3)}``."""
-    from eigengait.cli.main import UsageError
+    from eigengait.cli.common import UsageError
 
     out: dict[str, tuple[float | None, float | None]] = {}
     for text in texts or ():
@@ -79,7 +79,7 @@ def _bounds(texts: list[str] | None) -> dict[str, tuple[float | None, float | No
 
 
 def _check_plot(path: str | None) -> None:
-    from eigengait.cli.main import UsageError
+    from eigengait.cli.common import UsageError
 
     if path and Path(path).suffix.lower() not in _PLOT_EXT:
         raise UsageError(f"--plot: the file must end in .png, .svg or .pdf, got {path!r}")
@@ -87,7 +87,7 @@ def _check_plot(path: str | None) -> None:
 
 def _model(args: argparse.Namespace):
     """Build the model and resolve ``--set``, ``--input``, ``--state``."""
-    from eigengait.cli.main import build_model, check_names, parse_assignments, parse_options
+    from eigengait.cli.common import build_model, check_names, parse_assignments, parse_options
 
     params = parse_assignments(args.set, "--set")
     inputs = parse_assignments(args.input, "--input")
@@ -100,7 +100,7 @@ def _model(args: argparse.Namespace):
 
 
 def _coords(args: argparse.Namespace) -> dict[str, Any]:
-    from eigengait.cli.main import UsageError
+    from eigengait.cli.common import UsageError
 
     if args.task_space and args.stance:
         raise UsageError("give --task-space or --stance, not both")
@@ -109,7 +109,7 @@ def _coords(args: argparse.Namespace) -> dict[str, Any]:
 
 # -- commands -------------------------------------------------------------------------------
 def cmd_modes(args: argparse.Namespace) -> tuple[dict, str]:
-    from eigengait.cli.main import parse_assignments
+    from eigengait.cli.common import parse_assignments
     from eigengait.modes import ModeOptions, linear_modes, mode_field
 
     _check_plot(args.plot)
@@ -177,7 +177,7 @@ def cmd_modes(args: argparse.Namespace) -> tuple[dict, str]:
 
 
 def cmd_match_mode(args: argparse.Namespace) -> tuple[dict, str]:
-    from eigengait.cli.main import parse_assignments
+    from eigengait.cli.common import parse_assignments
     from eigengait.modes import ModeOptions, match_mode
 
     _check_plot(args.plot)
@@ -221,7 +221,7 @@ def cmd_match_mode(args: argparse.Namespace) -> tuple[dict, str]:
 
 
 def cmd_match_design(args: argparse.Namespace) -> tuple[dict, str]:
-    from eigengait.cli.main import parse_assignments
+    from eigengait.cli.common import parse_assignments
     from eigengait.modes import ModeOptions, match_design
 
     _check_plot(args.plot)

@@ -167,7 +167,7 @@ def _names(text: str | None) -> list[str]:
 
 def _setup_map(args, *, compile: bool = False):
     """``(system, pmap, fix, free)`` from the common arguments."""
-    from eigengait.cli.main import (
+    from eigengait.cli.common import (
         UsageError,
         build_model,
         check_names,
@@ -234,7 +234,7 @@ def _pairs(values) -> list[list[float]]:
 
 
 def _check_file(flag: str, path: str | None, exts: Sequence[str]) -> None:
-    from eigengait.cli.main import UsageError
+    from eigengait.cli.common import UsageError
 
     if path and Path(path).suffix.lower() not in exts:
         raise UsageError(f"{flag}: the file must end in {' or '.join(exts)}, got {path!r}")
@@ -242,7 +242,7 @@ def _check_file(flag: str, path: str | None, exts: Sequence[str]) -> None:
 
 def _axis(flag: str, text: str, *, need_n: bool = True):
     """``"k=1:2:10"`` -> ``("k", array of 10 values)``."""
-    from eigengait.cli.main import UsageError
+    from eigengait.cli.common import UsageError
 
     name, sep, rng = text.partition("=")
     parts = rng.split(":")
@@ -322,7 +322,7 @@ def cmd_orbit(args: argparse.Namespace) -> tuple[dict, str]:
 
 
 def cmd_gait_family(args: argparse.Namespace) -> tuple[dict, str]:
-    from eigengait.cli.main import UsageError
+    from eigengait.cli.common import UsageError
     from eigengait.orbits import ContinuationOptions, continue_gait_family, find_fixed_point
     from eigengait.orbits.continuation import join_families
 
@@ -377,7 +377,7 @@ def cmd_stability_map(args: argparse.Namespace) -> tuple[dict, str]:
     xa, ya = _axis("--x", args.x), _axis("--y", args.y)
     system, pmap, fix, free = _setup_map(args, compile=args.compile)
     if free:
-        from eigengait.cli.main import UsageError
+        from eigengait.cli.common import UsageError
 
         raise UsageError(
             "--free is not supported by stability-map (each grid point fixes its parameters)"
