@@ -7,9 +7,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from types import ModuleType
-from typing import Any
-
-import numpy as np
 
 from eigengait.errors import ModelError, unknown_name
 
@@ -74,23 +71,6 @@ def check_names(kind: str, flag: str, given: Mapping[str, float], valid: Sequenc
     for key in given:
         if key not in valid:
             raise ModelError(f"{flag}: {unknown_name(kind, key, valid)}")
-
-
-def jsonable(obj: Any) -> Any:
-    """Convert numpy values, tuples and non-finite floats (to ``None``) for strict JSON."""
-    if isinstance(obj, Mapping):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple | set | frozenset):
-        return [jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return jsonable(obj.item())
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if obj is None or isinstance(obj, bool | int | str):
-        return obj
-    return str(obj)
 
 
 # -- zoo access -----------------------------------------------------------------------------

@@ -118,7 +118,7 @@ def run_demo(
         "reproductions_failed": sum(not reproduction_ok(r) for r in repros),
         "wall_time": time.perf_counter() - start,
     }
-    from eigengait.cli.common import jsonable
+    from eigengait.serialize import jsonable
 
     (out / "summary.json").write_text(json.dumps(jsonable(summary), indent=1, allow_nan=False))
     (out / "index.html").write_text(render_index(summary))

@@ -41,13 +41,13 @@ from eigengait.cli.common import (
     UsageError,
     build_model,
     check_names,
-    jsonable,
     load_module,
     parse_assignments,
     parse_options,
     summary_line,
 )
 from eigengait.errors import SimulationError
+from eigengait.serialize import jsonable
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_SIMULATION, EXIT_MODEL = 0, 1, 2, 3, 4
 

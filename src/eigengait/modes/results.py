@@ -13,32 +13,13 @@ non-convergence through ``status`` and ``message``; by default they raise
 from __future__ import annotations
 
 import json
-import math
-from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from eigengait.errors import SimulationError
-
-
-def jsonable(obj: Any) -> Any:
-    """Convert numpy values, tuples and non-finite floats (to ``None``) for strict JSON."""
-    if isinstance(obj, Mapping):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return jsonable(obj.item())
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if obj is None or isinstance(obj, bool | int | str):
-        return obj
-    return str(obj)
+from eigengait.serialize import jsonable
 
 
 class _Result:
