@@ -128,6 +128,23 @@ def build_model(name: str, options: Mapping[str, str] | None = None):
     return system, module, opts
 
 
+_NAMES = {"parameter": "parameter_names", "state": "state_names", "input": "input_names"}
+
+
+def build_model_with_values(
+    name: str, option_texts: Sequence[str] | None, **groups: tuple[str, str, Sequence[str] | None]
+):
+    """Build the zoo model ``name`` and parse and check the ``name=value`` lists of the
+    command line against it. Each group is ``key=(kind, flag, texts)`` with ``kind`` one of
+    ``parameter``, ``state``, ``input``; returns ``(system, module, options, values)`` with
+    ``values[key]`` the checked mapping of that group."""
+    parsed = {key: parse_assignments(texts, flag) for key, (_, flag, texts) in groups.items()}
+    system, module, opts = build_model(name, parse_options(option_texts))
+    for key, (kind, flag, _) in groups.items():
+        check_names(kind, flag, parsed[key], getattr(system, _NAMES[kind]))
+    return system, module, opts, parsed
+
+
 def summary_line(module: ModuleType) -> str:
     """The first paragraph of a module docstring, on one line."""
     doc = (module.__doc__ or "").strip()

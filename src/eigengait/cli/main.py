@@ -40,9 +40,8 @@ from eigengait.cli.common import (
     ModelLoadError,
     UsageError,
     build_model,
-    check_names,
+    build_model_with_values,
     load_module,
-    parse_assignments,
     parse_options,
     summary_line,
 )
@@ -196,13 +195,14 @@ def cmd_simulate(args: argparse.Namespace) -> tuple[dict, str]:
         raise UsageError(f"--animate: the file must end in .gif, got {args.animate!r}")
     if args.t_max is not None and args.until is None:
         raise UsageError("--t-max applies only with --until (use --t-final for a fixed time)")
-    params = parse_assignments(args.set, "--set")
-    init = parse_assignments(args.init, "--init")
-    inputs = parse_assignments(args.input, "--input")
-    system, module, opts = build_model(args.name, parse_options(args.option))
-    check_names("parameter", "--set", params, system.parameter_names)
-    check_names("state", "--init", init, system.state_names)
-    check_names("input", "--input", inputs, system.input_names)
+    system, module, opts, values = build_model_with_values(
+        args.name,
+        args.option,
+        params=("parameter", "--set", args.set),
+        init=("state", "--init", args.init),
+        inputs=("input", "--input", args.input),
+    )
+    params, init, inputs = values["params"], values["init"], values["inputs"]
     sim_kw: dict[str, Any] = {"method": args.method}
     if args.rtol is not None:
         sim_kw["rtol"] = args.rtol

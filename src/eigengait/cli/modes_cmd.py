@@ -87,16 +87,16 @@ def _check_plot(path: str | None) -> None:
 
 def _model(args: argparse.Namespace):
     """Build the model and resolve ``--set``, ``--input``, ``--state``."""
-    from eigengait.cli.common import build_model, check_names, parse_assignments, parse_options
+    from eigengait.cli.common import build_model_with_values
 
-    params = parse_assignments(args.set, "--set")
-    inputs = parse_assignments(args.input, "--input")
-    state = parse_assignments(args.state, "--state")
-    system, _, opts = build_model(args.name, parse_options(args.option))
-    check_names("parameter", "--set", params, system.parameter_names)
-    check_names("input", "--input", inputs, system.input_names)
-    check_names("state", "--state", state, system.state_names)
-    return system, opts, params, inputs, state
+    system, _, opts, values = build_model_with_values(
+        args.name,
+        args.option,
+        params=("parameter", "--set", args.set),
+        inputs=("input", "--input", args.input),
+        state=("state", "--state", args.state),
+    )
+    return system, opts, values["params"], values["inputs"], values["state"]
 
 
 def _coords(args: argparse.Namespace) -> dict[str, Any]:
