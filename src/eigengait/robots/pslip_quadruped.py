@@ -128,6 +128,7 @@ _TABLE_I = {"m": 4.3, "I_b": 0.1, "k_alpha": 10.0, "k_r": 650.0, "a": 0.165, "r0
 _G = 9.81
 _Z_EQ = _TABLE_I["r0"] - _TABLE_I["m"] * _G / (2 * _TABLE_I["k_r"])
 
+DRAWING = [["foot_h", "hip_h", "hip_f", "foot_f"]]  # legs and trunk line for animations
 SCENARIOS = {
     # swing mode of section III-C: released 2 cm off the equilibrium, about ten periods
     "swing": dict(
