@@ -128,6 +128,17 @@ def build_model(name: str, options: Mapping[str, str] | None = None):
     return system, module, opts
 
 
+def add_model_arguments(p, *, option_help: str = "build option of the model (repeatable)") -> None:
+    """The arguments every per-model command shares: the zoo name, ``--json``,
+    ``--option KEY=VALUE`` and ``--set P=V,...``."""
+    p.add_argument("name", help="zoo model name (see 'eigengait models')")
+    p.add_argument(
+        "--json", action="store_true", help="print one JSON object on stdout instead of text"
+    )
+    p.add_argument("--option", action="append", metavar="KEY=VALUE", help=option_help)
+    p.add_argument("--set", action="append", metavar="P=V,...", help="parameter values")
+
+
 _NAMES = {"parameter": "parameter_names", "state": "state_names", "input": "input_names"}
 
 

@@ -200,13 +200,7 @@ def cmd_match_mode(args: argparse.Namespace) -> tuple[dict, str]:
         options=ModeOptions(with_gravity=args.gravity),
         **_coords(args),
     )
-    payload = res.to_dict()
-    payload["build_options"] = opts
-    files = {}
-    if args.plot:
-        res.plot(args.plot)
-        files["plot"] = str(args.plot)
-    payload["files"] = files
+    payload, files = _payload_and_plot(res, args, opts)
     best = ", ".join(f"{k}={v:.8g}" for k, v in res.best.items())
     text = [
         f"{res.model}: modal matching ({res.form}, {res.coordinates}) {res.status} in "
@@ -252,13 +246,7 @@ def cmd_match_design(args: argparse.Namespace) -> tuple[dict, str]:
         options=ModeOptions(with_gravity=args.gravity),
         **coords,
     )
-    payload = res.to_dict()
-    payload["build_options"] = opts
-    files = {}
-    if args.plot:
-        res.plot(args.plot)
-        files["plot"] = str(args.plot)
-    payload["files"] = files
+    payload, files = _payload_and_plot(res, args, opts)
     text = [
         f"{res.model}: modal dynamics matching ({res.coordinates}) {res.status} in "
         f"{res.iterations} iterations, max eigenvector error {res.max_error:.3g} rad "
@@ -271,20 +259,24 @@ def cmd_match_design(args: argparse.Namespace) -> tuple[dict, str]:
     return payload, "\n".join(text)
 
 
+def _payload_and_plot(res, args: argparse.Namespace, opts: dict) -> tuple[dict, dict]:
+    """The JSON payload of a result with its build options, and its ``--plot`` file."""
+    payload = res.to_dict()
+    payload["build_options"] = opts
+    files = {}
+    if args.plot:
+        res.plot(args.plot)
+        files["plot"] = str(args.plot)
+    payload["files"] = files
+    return payload, files
+
+
 # -- registration ---------------------------------------------------------------------------
 def _common() -> argparse.ArgumentParser:
+    from eigengait.cli.common import add_model_arguments
+
     p = argparse.ArgumentParser(add_help=False)
-    p.add_argument("name", help="zoo model name (see 'eigengait models')")
-    p.add_argument(
-        "--json", action="store_true", help="print one JSON object on stdout instead of text"
-    )
-    p.add_argument(
-        "--option",
-        action="append",
-        metavar="KEY=VALUE",
-        help="build option of the model, e.g. gravity=false (repeatable)",
-    )
-    p.add_argument("--set", action="append", metavar="P=V,...", help="parameter values")
+    add_model_arguments(p, option_help="build option of the model, e.g. gravity=false (repeatable)")
     p.add_argument(
         "--input",
         action="append",

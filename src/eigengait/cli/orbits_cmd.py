@@ -103,16 +103,9 @@ def register(subparsers) -> None:
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("name", help="zoo model name (see 'eigengait models')")
-    p.add_argument(
-        "--json", action="store_true", help="print one JSON object on stdout instead of text"
-    )
-    p.add_argument(
-        "--option",
-        action="append",
-        metavar="KEY=VALUE",
-        help="build option of the model (repeatable)",
-    )
+    from eigengait.cli.common import add_model_arguments
+
+    add_model_arguments(p)
     p.add_argument(
         "--section",
         required=True,
@@ -120,7 +113,6 @@ def _common(p: argparse.ArgumentParser) -> None:
         help="Poincare section: an event of the model (apex, touchdown, ...)",
     )
     p.add_argument("--mode", help="start mode if the event enters several modes")
-    p.add_argument("--set", action="append", metavar="P=V,...", help="parameter values")
     p.add_argument(
         "--guess",
         "--init",
