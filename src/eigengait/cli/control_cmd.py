@@ -103,10 +103,8 @@ def controller_payload(entry, traj) -> dict:
 
 def poincare_options(entry, system, guess: dict) -> dict:
     """Keyword arguments of :class:`~eigengait.orbits.PoincareMap` for a closed loop: the
-    controller's integrator settings (tolerances at most 1e-9 / 1e-10), and no inferred
-    translation symmetries (a compliant ground is flat in flight, so the symmetry test of
-    the orbits layer would take the height for one; give ``--coordinates`` instead). The
-    guess is completed in place by the controller's start state."""
+    controller's integrator settings (tolerances at most 1e-9 / 1e-10). The guess is
+    completed in place by the controller's start state."""
     from eigengait.sim import SimOptions
 
     for key, val in (entry.init(system) if entry.init is not None else {}).items():
@@ -117,4 +115,4 @@ def poincare_options(entry, system, guess: dict) -> dict:
     # Newton needs the map far below its tolerance (1e-10): integrate tightly
     opts.update(rtol=min(float(opts.get("rtol", 1e-9)), 1e-9))
     opts.update(atol=min(float(opts.get("atol", 1e-10)), 1e-10))
-    return {"options": SimOptions(**opts), "translations": False}
+    return {"options": SimOptions(**opts)}

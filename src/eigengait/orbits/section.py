@@ -142,8 +142,17 @@ def translation_symmetries(
     system: HybridSystem, x: np.ndarray, p: np.ndarray, u: np.ndarray, *, tol: float = 1e-9
 ) -> list[Translation]:
     """Directions ``v`` with ``J_f v = 0`` in every mode, ``J_g v = 0`` for every guard and
-    ``J_r v = v`` for every reset, evaluated at ``x`` and at a perturbed state (so a
-    coincidence at one point does not count); returned in reduced row-echelon form."""
+    ``J_r v = v`` for every reset; returned in reduced row-echelon form.
+
+    The Jacobians are evaluated at ``x`` and at random states around it on three scales
+    (5 %, 30 % and 100 % of each coordinate, at least 0.05, 0.3 and 1 in absolute terms),
+    so that a coincidence at one point does not count: a compliant ground is flat while
+    the foot is in the air, and only states with the foot in the ground show that the
+    height is not a symmetry. Each row is normalised before the null space is taken
+    (deep ground penetration makes some rows 1e6 times larger than others), and every
+    candidate must then pass a scale-free test at all those states: each row of ``J v`` is
+    at most ``tol`` times the sum ``|J_i| |v|`` it is made of.
+    """
     rows = [
         *(m.flow for m in system.modes.values()),
         *(tr.guard for tr in system.transitions),
@@ -156,29 +165,41 @@ def translation_symmetries(
         "symmetry_test", [system.t, system.x, system.p, system.u], [ca.jacobian(expr, system.x)]
     )
     rng = np.random.default_rng(7)
-    x1 = x + 0.05 * rng.standard_normal(x.size) * np.maximum(1.0, np.abs(x))
+    size = np.maximum(1.0, np.abs(x))
+    states = [x] + [
+        x + scale * rng.standard_normal(x.size) * size for scale in (0.05, 0.3, 1.0) for _ in (0, 1)
+    ]
     mats = []
-    for xx in (x, x1):
+    for xx in states:
         J = np.array(fn(0.0, xx, p, u), dtype=float)
         if np.all(np.isfinite(J)):
             mats.append(J)
     if not mats:
         return []
     M = np.vstack(mats)
-    _, sv, Vt = np.linalg.svd(M)
-    scale = max(1.0, float(sv.max(initial=0.0)))
-    rank = int((sv > tol * scale).sum())
-    N = Vt[rank:]
+    norms = np.linalg.norm(M, axis=1)
+    M = M[norms > 0] / norms[norms > 0, None]
+    if M.shape[0] == 0:
+        N = np.eye(x.size)
+    else:
+        _, sv, Vt = np.linalg.svd(M)
+        rank = int((sv > 1e-3 * tol * max(1.0, float(sv.max(initial=0.0)))).sum())
+        N = Vt[rank:]
     if N.shape[0] == 0:
         return []
     out = []
-    R = _rref(N)
-    for row in R:
+    for row in _rref(N):
         piv = int(np.flatnonzero(np.abs(row) > 1e-9)[0])
         vec = row / row[piv]
         vec[np.abs(vec) < 1e-8] = 0.0
-        out.append(Translation(piv, vec))
+        if all(_annihilates(J, vec, tol) for J in mats):
+            out.append(Translation(piv, vec))
     return out
+
+
+def _annihilates(J: np.ndarray, v: np.ndarray, tol: float) -> bool:
+    """``J v = 0`` row by row, relative to the magnitudes the row sums."""
+    return bool(np.all(np.abs(J @ v) <= tol * (np.abs(J) @ np.abs(v)) + 1e-300))
 
 
 def _rref(N: np.ndarray) -> np.ndarray:
