@@ -32,6 +32,23 @@ def test_slip_reduced_coordinates(slip_map):
     assert_close_scaled(tr.vector, [1, 0, 0, 0, 1], 1e-12, "translation generator")
 
 
+def test_compliant_ground_height_is_not_a_translation_symmetry():
+    # the ground force is zero while the foot is in the air, so at the 2 cm drop the flow
+    # does not depend on the height; states with the foot in the ground show it does,
+    # although their rows are 1e6 times larger (k_g = 1e6 N/m)
+    from eigengait import robots
+    from eigengait.orbits.section import translation_symmetries
+
+    sys_ = robots.get("jumping_leg", ground="compliant")
+    scen = robots.module("jumping_leg").SCENARIOS["compliant_drop"]
+    x = sys_.state_vector(scen["init"])
+    found = translation_symmetries(
+        sys_, x, sys_.parameter_vector(), sys_.input_vector(scen["inputs"])
+    )
+    assert [sys_.state_names[t.reference] for t in found] == ["x_b1"]
+    assert_close_scaled(found[0].vector, np.eye(sys_.nx)[0], 1e-12, "horizontal translation")
+
+
 def test_slip_return_is_a_stride(slip_map):
     ret = slip_map.evaluate([1.0, 5.0])
     assert ret.events == ("touchdown", "liftoff", "apex")
