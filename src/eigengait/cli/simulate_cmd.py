@@ -1,0 +1,212 @@
+"""``eigengait simulate NAME``: one run of a zoo model (optionally in closed loop with a
+registered controller), its summary, and the trajectory, plot and animation files it
+writes."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from eigengait.cli.common import (
+    UsageError,
+    build_model_with_values,
+)
+from eigengait.errors import SimulationError
+from eigengait.serialize import jsonable
+
+_TRAJ_EXT, _PLOT_EXT = (".json", ".npz"), (".png", ".svg", ".pdf")
+
+
+def cmd_simulate(args: argparse.Namespace) -> tuple[dict, str]:
+    from eigengait.sim import SimOptions, simulate
+
+    if args.out and Path(args.out).suffix.lower() not in _TRAJ_EXT:
+        raise UsageError(f"--out: the file must end in .json or .npz, got {args.out!r}")
+    if args.plot and Path(args.plot).suffix.lower() not in _PLOT_EXT:
+        raise UsageError(f"--plot: the file must end in .png, .svg or .pdf, got {args.plot!r}")
+    if args.animate and Path(args.animate).suffix.lower() != ".gif":
+        raise UsageError(f"--animate: the file must end in .gif, got {args.animate!r}")
+    if args.t_max is not None and args.until is None:
+        raise UsageError("--t-max applies only with --until (use --t-final for a fixed time)")
+    build = build_model_with_values
+    if getattr(args, "controller", None):  # closed loop (eigengait.cli.control_cmd)
+        from eigengait.cli.control_cmd import controlled_with_values
+
+        build = controlled_with_values(args)
+    elif getattr(args, "ctrl_set", None):
+        raise UsageError("--ctrl-set applies only with --controller")
+    system, module, opts, values = build(
+        args.name,
+        args.option,
+        params=("parameter", "--set", args.set),
+        init=("state", "--init", args.init),
+        inputs=("input", "--input", args.input),
+    )
+    params, init, inputs = values["params"], values["init"], values["inputs"]
+    entry = values.get("controller")
+    sim_kw: dict[str, Any] = dict(entry.sim_options) if entry is not None else {}
+    sim_kw["method"] = args.method or sim_kw.get("method", "erk")
+    if args.rtol is not None:
+        sim_kw["rtol"] = args.rtol
+    if args.atol is not None:
+        sim_kw["atol"] = args.atol
+    sim_opts = SimOptions(**sim_kw)
+    try:
+        traj = simulate(
+            system,
+            init,
+            params=params,
+            inputs=inputs,
+            mode=args.mode,
+            t_final=args.t_final,
+            until=args.until,
+            t_max=args.t_max,
+            options=sim_opts,
+            sensitivities=args.sensitivities,
+        )
+    except SimulationError as err:  # still draw the run so far: it shows what went wrong
+        if err.partial is not None and len(err.partial.t) > 1:
+            with contextlib.suppress(Exception):
+                write_outputs(err.partial, args, module)
+        raise
+    payload = trajectory_summary(traj)
+    payload["build_options"] = opts
+    payload["sim_options"] = {
+        "method": sim_opts.method,
+        "rtol": sim_opts.rtol,
+        "atol": sim_opts.atol,
+    }
+    payload["files"] = write_outputs(traj, args, module)
+    if entry is not None:
+        from eigengait.cli.control_cmd import controller_payload
+
+        payload["controller"] = controller_payload(entry, traj)
+    if traj.sensitivities is not None:
+        s = traj.sensitivities
+        payload["sensitivities"] = {
+            "state_names": list(system.state_names),
+            "parameter_names": list(system.parameter_names),
+            "dxf_dx0": s.dxf_dx0,
+            "dxf_dp": s.dxf_dp,
+            "dtf_dx0": s.dtf_dx0,
+            "dtf_dp": s.dtf_dp,
+            "event_time_dx0": s.event_time_dx0,
+            "event_time_dp": s.event_time_dp,
+        }
+    return payload, simulation_text(payload)
+
+
+def write_outputs(traj, args: argparse.Namespace, module: ModuleType) -> dict[str, str]:
+    """Write the ``--out``, ``--plot`` and ``--animate`` files; returns kind -> path."""
+    files = {}
+    if args.out:
+        files["out"] = str(write_trajectory(traj, args.out))
+    if args.plot:
+        from eigengait.viz import plot_trajectory
+
+        plot_trajectory(traj, args.plot)
+        files["plot"] = str(args.plot)
+    if args.animate:
+        from eigengait.viz import animate_trajectory
+
+        files["animate"] = str(
+            animate_trajectory(traj, args.animate, drawing=getattr(module, "DRAWING", None))
+        )
+    return files
+
+
+def trajectory_summary(traj) -> dict:
+    """The JSON summary of a run: :meth:`Trajectory.as_dict` plus initial state, sample
+    count and energy (initial, final, largest relative drift)."""
+    from eigengait.viz.plots import energy_samples
+
+    payload = traj.as_dict()
+    payload["initial_state"] = traj.system.as_dict("state", traj.x0)
+    payload["samples"] = len(traj.t)
+    energy = energy_samples(traj)
+    if energy is not None and energy.size:
+        drift = np.max(np.abs(energy - energy[0])) / max(abs(energy[0]), 1e-12)
+        payload["energy"] = {
+            "initial": float(energy[0]),
+            "final": float(energy[-1]),
+            "max_relative_drift": float(drift),
+        }
+    return payload
+
+
+def simulation_text(p: Mapping) -> str:
+    lines = [
+        f"{p['model']}: status {p['status']}, t_final = {p['t_final']:.6g} s, "
+        f"final mode {p['final_mode']}, {len(p['events'])} events"
+    ]
+    lines += [
+        f"  {e['time']:12.6f}  {e['name']:<12} {e['source']} -> {e['target'] or '(end)'}"
+        for e in p["events"]
+    ]
+    lines.append("final state:")
+    lines += [f"  {k:<12} = {v:.10g}" for k, v in p["final_state"].items()]
+    if "energy" in p:
+        e = p["energy"]
+        lines.append(
+            f"energy: initial {e['initial']:.8g}, final {e['final']:.8g}, "
+            f"max relative drift {e['max_relative_drift']:.3g}"
+        )
+    lines += [f"wrote {kind}: {path}" for kind, path in p.get("files", {}).items()]
+    return "\n".join(lines)
+
+
+def write_trajectory(traj, path: str | Path) -> Path:
+    """Save the samples of ``traj``: ``.json`` (one object) or ``.npz`` (arrays ``t``
+    ``(N,)``, ``x`` ``(N, nx)``, ``mode`` ``(N,)``, ``state_names``, ``params``, ``event_*``,
+    ...)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    sys_ = traj.system
+    if path.suffix.lower() == ".json":
+        doc = {
+            "model": sys_.name,
+            "status": traj.status,
+            "state_names": sys_.state_names,
+            "t": traj.t,
+            "x": traj.x,
+            "mode": traj.mode,
+            "events": [e.as_dict() for e in traj.events],
+            "params": sys_.as_dict("parameter", traj.params),
+            "inputs": sys_.as_dict("input", traj.inputs),
+            "x0": sys_.as_dict("state", traj.x0),
+            "final_state": traj.final_state_dict(),
+            "t_final": traj.t_final,
+            "final_mode": traj.final_mode,
+        }
+        path.write_text(json.dumps(jsonable(doc), allow_nan=False))
+    else:
+        ev = traj.events
+        np.savez_compressed(
+            path,
+            model=np.array(sys_.name),
+            status=np.array(traj.status),
+            t=traj.t,
+            x=traj.x,
+            mode=np.array(traj.mode, dtype=str),
+            state_names=np.array(sys_.state_names, str),
+            parameter_names=np.array(sys_.parameter_names, dtype=str),
+            params=traj.params,
+            input_names=np.array(sys_.input_names, dtype=str),
+            inputs=traj.inputs,
+            x0=traj.x0,
+            final_state=traj.final_state,
+            t_final=np.array(traj.t_final),
+            final_mode=np.array(traj.final_mode),
+            event_names=np.array([e.name for e in ev], dtype=str),
+            event_times=np.array([e.time for e in ev], dtype=float),
+            event_sources=np.array([e.source for e in ev], dtype=str),
+            event_targets=np.array([e.target or "" for e in ev], dtype=str),
+        )
+    return path
