@@ -326,6 +326,18 @@ def cmd_orbit(args: argparse.Namespace) -> tuple[dict, str]:
     return payload, "\n".join(lines)
 
 
+def _write_files(payload: dict, args, result, plot: str, *plotted, **plot_kw) -> None:
+    """``--out``: ``result.save``; ``--plot``: :mod:`eigengait.viz.orbit_plots`'s ``plot``
+    of ``plotted`` (default ``result``); the paths go into ``payload["files"]``."""
+    if args.out:
+        payload["files"]["out"] = str(result.save(args.out))
+    if args.plot:
+        from eigengait.viz import orbit_plots
+
+        getattr(orbit_plots, plot)(*(plotted or (result,)), args.plot, **plot_kw)
+        payload["files"]["plot"] = str(args.plot)
+
+
 def cmd_gait_family(args: argparse.Namespace) -> tuple[dict, str]:
     from eigengait.cli.common import UsageError
     from eigengait.orbits import ContinuationOptions, continue_gait_family, find_fixed_point
@@ -355,14 +367,8 @@ def cmd_gait_family(args: argparse.Namespace) -> tuple[dict, str]:
         "branches": [f.as_dict() for f in fams],
         "files": {},
     }
-    if args.out:
-        fam = fams[0] if len(fams) == 1 else join_families(fams[1], fams[0])
-        payload["files"]["out"] = str(fam.save(args.out))
-    if args.plot:
-        from eigengait.viz.orbit_plots import plot_gait_family
-
-        plot_gait_family(fams[0], args.plot, families=fams[1:])
-        payload["files"]["plot"] = str(args.plot)
+    joined = fams[0] if len(fams) == 1 else join_families(fams[1], fams[0])
+    _write_files(payload, args, joined, "plot_gait_family", fams[0], families=fams[1:])
     lines = [f"{system.name}: gait family in {args.param} on [{lo:g}, {hi:g}]"]
     for d, f in zip(dirs, fams, strict=True):
         lines.append(
@@ -413,13 +419,7 @@ def cmd_stability_map(args: argparse.Namespace) -> tuple[dict, str]:
         "spectral_radius": smap.spectral_radius,
         "files": {},
     }
-    if args.out:
-        payload["files"]["out"] = str(smap.save(args.out))
-    if args.plot:
-        from eigengait.viz.orbit_plots import plot_stability_map
-
-        plot_stability_map(smap, args.plot)
-        payload["files"]["plot"] = str(args.plot)
+    _write_files(payload, args, smap, "plot_stability_map")
     s = smap.summary()
     lines = [
         f"{system.name}: stability map {s['x']} x {s['y']} ({s['shape'][1]} x "
@@ -453,13 +453,7 @@ def cmd_basin(args: argparse.Namespace) -> tuple[dict, str]:
         **basin.summary(),
         "files": {},
     }
-    if args.out:
-        payload["files"]["out"] = str(basin.save(args.out))
-    if args.plot:
-        from eigengait.viz.orbit_plots import plot_basin
-
-        plot_basin(basin, args.plot)
-        payload["files"]["plot"] = str(args.plot)
+    _write_files(payload, args, basin, "plot_basin")
     s = basin.summary()
     lines = [
         f"{system.name}: basin over {xa[0]} x {ya[0]}: {s['converged_fraction']:.1%} "
