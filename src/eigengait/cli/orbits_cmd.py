@@ -318,12 +318,18 @@ def cmd_orbit(args: argparse.Namespace) -> tuple[dict, str]:
         f"{system.name}: fixed point on section {pmap.event!r} ({fp.message})",
         *(f"  {k:<12} = {v:.10g}" for k, v in payload["fixed_point"].items()),
         f"period = {fp.period:.8g} s, events: {', '.join(fp.events)}",
-        "multipliers (non-trivial): " + ", ".join(f"{m:.6g}" for m in fl.nontrivial),
-        *(f"  trivial {t.value:.3g}: {t.reason}" for t in (*fl.trivial, *fl.dropped)),
+        "multipliers (non-trivial): " + ", ".join(_number(m, 6) for m in fl.nontrivial),
+        *(f"  trivial {_number(t.value, 3)}: {t.reason}" for t in (*fl.trivial, *fl.dropped)),
         f"verdict: {fl.classification}" + (f" ({fl.instability})" if fl.instability else ""),
     ]
     lines += [f"wrote {k}: {v}" for k, v in payload["files"].items()]
     return payload, "\n".join(lines)
+
+
+def _number(value: complex, digits: int) -> str:
+    """A multiplier for the text output: real ones without ``+0j``."""
+    value = complex(value)
+    return f"{value.real:.{digits}g}" if value.imag == 0 else f"{value:.{digits}g}"
 
 
 def _write_files(payload: dict, args, result, plot: str, *plotted, **plot_kw) -> None:
