@@ -102,3 +102,23 @@ def test_eigenmanifold_trot_from_the_command_line_settles_on_the_mode(capsys):
                        "eigenmanifold_trot", "--ctrl-set", "energy=50", "--t-final", "1",
                        "--json")  # fmt: skip
     assert code == 2 and "energy" in error_line(err)
+
+
+def test_orbit_of_the_trot_after_settling_from_the_fig8_start(capsys):
+    # from the controller's off-mode start the apex map falls; --settle runs 3 s first and
+    # starts Newton at the last apex: the trot at 14 J is a stable fixed point
+    code, out, _ = run(capsys, "orbit", "pslip_quadruped", "--controller",
+                       "eigenmanifold_trot", "--section", "apex", "--t-max", "3",
+                       "--json")  # fmt: skip
+    assert code == 3 and "falls" in json.loads(out)["error"]["message"]
+    code, out, _ = run(capsys, "orbit", "pslip_quadruped", "--controller",
+                       "eigenmanifold_trot", "--section", "apex", "--settle", "3",
+                       "--t-max", "3", "--json")  # fmt: skip
+    doc = json.loads(out)
+    assert code == 0, out
+    assert doc["stable"] is True and doc["spectral_radius"] < 0.9
+    assert abs(doc["fixed_point"]["phi"]) < 1e-6 and doc["fixed_point"]["xd"] > 1.0
+    code, _, err = run(capsys, "orbit", "pslip_quadruped", "--controller",
+                       "eigenmanifold_trot", "--section", "apex", "--settle", "0.05",
+                       "--json")  # fmt: skip
+    assert code == 2 and "no 'apex' event" in error_line(err)

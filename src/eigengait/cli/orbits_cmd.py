@@ -147,6 +147,14 @@ def _common(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--t-max", type=float, default=20.0, help="time limit per step [s]")
     p.add_argument(
+        "--settle",
+        type=float,
+        default=None,
+        metavar="T",
+        help="simulate T seconds from the guess first (in the start mode of 'simulate') and "
+        "start Newton from the last crossing of the section",
+    )
+    p.add_argument(
         "--tol",
         dest="newton_tol",
         type=float,
@@ -202,13 +210,17 @@ def _setup_map(args, *, compile: bool = False):
     free = _names(args.free)
     check_names("parameter", "--free", dict.fromkeys(free, 0.0), system.parameter_names)
     coords = _names(args.coordinates) or None
+    mode = args.mode
+    if getattr(args, "settle", None) is not None:
+        guess, settled_mode = _settle(system, args.section, guess, params, args.settle, closed_loop)
+        mode = mode or settled_mode
     pmap = PoincareMap(
         system,
         args.section,
         guess=guess,
         coordinates=coords,
         params=params,
-        mode=args.mode,
+        mode=mode,
         steps=steps,
         step_params=step_params,
         t_max=args.t_max,
@@ -226,6 +238,34 @@ def _setup_map(args, *, compile: bool = False):
             fix[n] = float(v)
     FixConditions(pmap, fix)  # validates the names
     return system, pmap, fix, free
+
+
+def _settle(system, section: str, guess: dict, params: dict, t_final: float, closed_loop: dict):
+    """``--settle``: the state and mode just after the last ``section`` event of a
+    ``t_final``-second run from ``guess`` (the transient of a closed loop or an off-orbit
+    start dies out there, so Newton starts near the orbit)."""
+    from eigengait.cli.common import UsageError
+    from eigengait.sim import simulate
+
+    if not (math.isfinite(t_final) and t_final > 0):
+        raise UsageError(f"--settle must be a positive number of seconds, got {t_final}")
+    names = sorted({tr.name for tr in system.transitions})
+    if section not in names:
+        raise UsageError(
+            f"--settle: {system.name} has no event {section!r} (events: {', '.join(names)})"
+        )
+    traj = simulate(
+        system, guess, params=params, t_final=t_final, options=closed_loop.get("options")
+    )
+    hits = [e for e in traj.events if e.name == section]
+    if not hits:
+        raise UsageError(
+            f"--settle: the {t_final:g}-s run from the guess has no {section!r} event "
+            f"(events: {', '.join(sorted({e.name for e in traj.events})) or 'none'})"
+        )
+    at = np.flatnonzero(np.abs(traj.t - hits[-1].time) <= 1e-12 * max(1.0, hits[-1].time))
+    state = dict(zip(system.state_names, map(float, traj.x[at[-1]]), strict=True))
+    return state, hits[-1].target
 
 
 def _newton_options(args):
