@@ -7,12 +7,16 @@ return map at takeoff and its convergence (modal matching paper, section VI, Fig
 * :func:`closed_loop_fixed_point`: the fixed point of the Poincare map at takeoff, its
   Floquet multipliers and the map (Figs. 8-9);
 * :func:`return_map_iterates`: ``delta chi_k = chi_k - chi*`` of repeated returns from a
-  perturbed start (the data of Figs. 8-9).
+  perturbed start (the data of Figs. 8-9);
+* :func:`convergence_run`: the same iterates from one simulation, with the run itself
+  (:class:`ReturnMapRun` bundles them with the fixed point and its multipliers for the
+  figures of :mod:`eigengait.control.modal_jumping_map_plots`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -94,3 +98,51 @@ def return_map_iterates(
         z = pmap(z, fixed_point.params)
         out.append(z - z_star)
     return np.array(out)
+
+
+def convergence_run(
+    pmap: PoincareMap,
+    fixed_point: FixedPoint,
+    start: Mapping[str, float],
+    hops: int = 10,
+    *,
+    system: HybridSystem | None = None,
+) -> tuple[Trajectory, np.ndarray]:
+    """The simulation behind Figs. 8-9: the closed loop (``system``, default the map's)
+    started at takeoff from the full state ``start`` (state names -> values; missing ones
+    from ``fixed_point``) for about ``hops`` hops. Returns the run and ``chi_k - chi*``
+    (rows ``k = 0, 1, ...``: the start and every later takeoff, reduced coordinates of
+    ``pmap``), i.e. the iterates of the return map computed by one simulation."""
+    system = system or pmap.system
+    if hops < 1:
+        raise ValueError(f"hops must be at least 1, got {hops}")
+    x0 = fixed_point.state_dict()
+    unknown = set(start) - set(x0)
+    if unknown:
+        from eigengait.errors import unknown_name
+
+        raise unknown_name("state", sorted(unknown)[0], x0)
+    x0.update({n: float(v) for n, v in start.items()})
+    mode = system.transitions[system.events_named("liftoff")[0]].target
+    traj = simulate(
+        system, x0, mode=mode, t_final=(hops + 0.5) * fixed_point.period, options=OPTIONS
+    )
+    chi = [pmap.reduce(np.array([x0[n] for n in system.state_names]))]
+    chi += [pmap.reduce(x) for x in takeoff_states(traj)]
+    return traj, np.array(chi) - fixed_point.z
+
+
+@dataclass(frozen=True)
+class ReturnMapRun:
+    """One case of Figs. 8-9: the fixed point at takeoff, its multipliers, a run started
+    near it and the deviations ``chi_k - chi*`` at its takeoffs (from
+    :func:`convergence_run`)."""
+
+    fixed_point: FixedPoint
+    floquet: Floquet
+    trajectory: Trajectory
+    deviations: np.ndarray
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        return self.fixed_point.coordinates
