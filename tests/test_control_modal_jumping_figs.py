@@ -8,24 +8,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from eigengait.control.modal_jumping_map_plots import (
-    dominant_coordinate,
-    joint_deviations,
-    plot_initial_condition_convergence,
-    plot_return_map,
-)
 from eigengait.control.modal_jumping_paper import (
     PAPER_FIXED_POINTS,
     check_reading,
     relative_shift,
     structure,
     to_paper_coordinates,
-)
-from eigengait.control.modal_jumping_plots import (
-    PHASES,
-    plot_jumping_cycle,
-    plot_limit_cycle,
-    plot_takeoff_angle,
 )
 from eigengait.control.modal_jumping_study import (
     ReturnMapRun,
@@ -38,6 +26,18 @@ from eigengait.control.modal_jumping_study import (
 )
 from eigengait.errors import ModelError
 from eigengait.robots import jumping_leg
+from eigengait.viz.modal_jumping_map_plots import (
+    dominant_coordinate,
+    joint_deviations,
+    plot_initial_condition_convergence,
+    plot_return_map,
+)
+from eigengait.viz.modal_jumping_plots import (
+    PHASES,
+    plot_jumping_cycle,
+    plot_limit_cycle,
+    plot_takeoff_angle,
+)
 
 PERTURBATION = {"q1": 0.02, "q2": -0.02, "x_b1d": 0.02}
 

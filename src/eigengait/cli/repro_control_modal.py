@@ -34,15 +34,6 @@ def modal_jumping_repro(
     from its last takeoff and followed for ``returns`` hops from the same perturbed start
     (Figs. 8-9)."""
     from eigengait.control.modal_jumping import GAINS
-    from eigengait.control.modal_jumping_map_plots import (
-        plot_initial_condition_convergence,
-        plot_return_map,
-    )
-    from eigengait.control.modal_jumping_plots import (
-        plot_jumping_cycle,
-        plot_limit_cycle,
-        plot_takeoff_angle,
-    )
     from eigengait.control.modal_jumping_study import (
         ReturnMapRun,
         closed_loop_fixed_point,
@@ -50,6 +41,15 @@ def modal_jumping_repro(
         hop,
         takeoff_angles,
         takeoff_states,
+    )
+    from eigengait.viz.modal_jumping_map_plots import (
+        plot_initial_condition_convergence,
+        plot_return_map,
+    )
+    from eigengait.viz.modal_jumping_plots import (
+        plot_jumping_cycle,
+        plot_limit_cycle,
+        plot_takeoff_angle,
     )
 
     out = Path(out)

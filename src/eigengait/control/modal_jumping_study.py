@@ -10,7 +10,7 @@ return map at takeoff and its convergence (modal matching paper, section VI, Fig
   perturbed start (the data of Figs. 8-9);
 * :func:`convergence_run`: the same iterates from one simulation, with the run itself
   (:class:`ReturnMapRun` bundles them with the fixed point and its multipliers for the
-  figures of :mod:`eigengait.control.modal_jumping_map_plots`).
+  figures of :mod:`eigengait.viz.modal_jumping_map_plots`).
 """
 
 from __future__ import annotations

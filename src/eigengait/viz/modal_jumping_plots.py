@@ -1,6 +1,6 @@
 """Figures 5-7 of the modal matching paper (Lakatos and Albu-Schaeffer, RA-L 2016, section
 VI) drawn from a simulated closed loop of :func:`~eigengait.control.modal_jumping.
-modal_jumping` (for Figs. 8-9 see :mod:`eigengait.control.modal_jumping_map_plots`).
+modal_jumping` (for Figs. 8-9 see :mod:`eigengait.viz.modal_jumping_map_plots`).
 
 * :func:`plot_jumping_cycle` (Fig. 5): one cycle between two touchdowns: hip (red), knee
   (green) and foot (blue) points with the hip positions at TD and TO as dotted lines,

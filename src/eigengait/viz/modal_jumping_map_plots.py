@@ -22,9 +22,9 @@ from collections.abc import Mapping
 import numpy as np
 from matplotlib.figure import Figure
 
-from eigengait.control.modal_jumping_plots import event_index, save, shade_phases
 from eigengait.control.modal_jumping_study import ReturnMapRun
 from eigengait.errors import ModelError
+from eigengait.viz.modal_jumping_plots import event_index, save, shade_phases
 from eigengait.viz.plots import new_figure
 
 
