@@ -77,6 +77,13 @@ class SimOptions:
         run's horizon, so every physical step is at most ``max_step``.
     max_num_steps:
         Step limit of one segment (stiff compliant contacts need many steps).
+    compile:
+        Let :func:`~eigengait.sim.simulate` run the segment integrators as compiled C
+        (:func:`~eigengait.sim.codegen.compile_function`: gcc, cached on disk, so a model
+        structure compiles once; falls back to the CasADi virtual machine with a
+        :class:`~eigengait.sim.codegen.CodegenWarning`). Same integrator, tolerances and
+        events; only faster. Runs with sensitivities and the dense samples stay on the
+        virtual machine; :class:`~eigengait.sim.FlowMap` has its own ``compile`` argument.
     """
 
     method: Method = "erk"
@@ -90,6 +97,7 @@ class SimOptions:
     max_num_steps: int = 100_000
     samples: int = 40
     dense_dt: float | None = 0.01
+    compile: bool = False
 
     def __post_init__(self) -> None:
         if self.method not in _METHODS:

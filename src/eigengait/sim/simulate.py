@@ -23,6 +23,7 @@ import numpy as np
 
 from eigengait.errors import ModelError, SimulationError
 from eigengait.model.hybrid import HybridSystem
+from eigengait.sim.codegen import compile_function
 from eigengait.sim.segment import QuietEventNotice, SimOptions, build_dense, build_segment
 from eigengait.sim.trajectory import Event, Sensitivities, Trajectory
 
@@ -34,6 +35,13 @@ def _segment(
     system: HybridSystem, mode: str, opts: SimOptions, horizon: float | None
 ) -> ca.Function:
     return build_segment(system, mode, opts, horizon)
+
+
+@functools.lru_cache(maxsize=256)
+def _compiled_segment(
+    system: HybridSystem, mode: str, opts: SimOptions, horizon: float | None
+) -> ca.Function:
+    return compile_function(_segment(system, mode, opts, horizon))
 
 
 @functools.lru_cache(maxsize=256)
@@ -163,7 +171,7 @@ def simulate(
             )
             chain.through_segment(J, fixed_final_time=until is None)
         else:
-            fn = _segment(system, mode, opts, step_horizon)
+            fn = (_compiled_segment if opts.compile else _segment)(system, mode, opts, step_horizon)
             xe, dt, ev = (np.array(o, dtype=float) for o in _call(fn, system, mode, t, x, p, u, H))
         xe, dt, ev = xe.ravel(), float(dt.item()), round(float(ev.item()))
         segments.append((mode, t, x, dt))
