@@ -28,8 +28,14 @@ test: $(BIN)/eigengait browser
 test-slow: $(BIN)/eigengait
 	$(BIN)/python -m pytest -q -m slow
 
+# every benchmark prints its ratio against a baseline run in the same process (quiet machine)
 bench: $(BIN)/eigengait
 	$(BIN)/python benchmarks/sim_speed.py
+	$(BIN)/python benchmarks/orbit_speed.py
+	$(BIN)/python benchmarks/manifold_speed.py
+	$(BIN)/python benchmarks/control_speed.py
+	$(BIN)/python benchmarks/ocp_scaling.py --steps 1 --warm
+	$(BIN)/python benchmarks/nmpc_speed.py
 	$(BIN)/python benchmarks/study_scaling.py
 
 lint: $(BIN)/eigengait
