@@ -20,7 +20,13 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
-from eigengait.cli.common import check_names, load_module, parse_assignments, parse_options
+from eigengait.cli.common import (
+    check_names,
+    load_module,
+    parse_assignments,
+    parse_options,
+    resolve_options,
+)
 
 
 def register(subparsers) -> None:
@@ -66,7 +72,8 @@ def controlled_system(args: argparse.Namespace):
     entry = get_controller(args.controller)
     settings = parse_assignments(getattr(args, "ctrl_set", None), "--ctrl-set")
     module = load_module(args.name)
-    given = parse_options(args.option)
+    # --option strings -> the model's typed choices (pitch=true -> True), as without a controller
+    given = resolve_options(args.name, module, parse_options(args.option))
     closed = closed_loop_model(args.controller, args.name, options=given, settings=settings)
     return entry, closed, module, {**entry.models.get(args.name, {}), **given}
 

@@ -98,39 +98,76 @@ def modal_jumping_repro(
     return rows, figs
 
 
-def modal_hopping_repro(out: Path, *, t_final: float = 6.0) -> tuple[Rows, Figures]:
-    """The modal quadruped (trunk pitch locked) hopping from a drop: ``eta`` of eq. 25 per
-    hop (Fig. 6) and the forward speed reached by the polar law."""
+def modal_hopping_repro(
+    out: Path, *, t_final: float = 6.0, t_pitch: float = 6.0
+) -> tuple[Rows, Figures]:
+    """The modal quadruped hopping from a drop, with the trunk pitch locked (``t_final``
+    seconds) and free (``t_pitch`` seconds, with the pitch terms of the controller):
+    ``eta`` of eq. 25 per hop (Fig. 6), the forward speed reached by the polar law and, with
+    the pitching trunk, the largest pitch over the last period."""
     from eigengait.control.modal_hopping import GAINS
-    from eigengait.control.modal_hopping_study import efficiency, hop_quadruped, takeoff_states
+    from eigengait.control.modal_hopping_study import (
+        efficiency,
+        hop_quadruped,
+        pitch_amplitude,
+        takeoff_states,
+    )
+    from eigengait.sim import SimOptions
     from eigengait.viz.control_jumping_plots import plot_hopping_efficiency
+    from eigengait.viz.plots import DPI
 
-    traj = hop_quadruped(t_final)
-    x = takeoff_states(traj)
-    names = traj.system.state_names
-    wj, wm = x[:, names.index("W_joint")], x[:, names.index("W_motor")]
-    per_hop = np.diff(wj) / np.diff(wm)
-    eta = efficiency(traj)
-    fig = "quadruped-eta.png"
-    plot_hopping_efficiency(traj, per_hop, Path(out) / fig)
     v_des = GAINS["v_des"][0]
-    rows = [
-        row(
-            "modal_hopping.eta (last period)",
-            eta,
-            1.0,
-            compare="at_least",
-            source=f"{EIGENMODES_SOURCE}, eq. 25 and Fig. 6 (experiment: max 1.69; "
-            "a simulation need only show eta > 1)",
-            note=f"{len(x)} hops; trunk pitch locked",
-        ),
-        row(
-            "modal_hopping.forward_speed (last takeoff)",
-            float(x[-1, names.index("xd")]),
-            v_des,
-            tolerance=5e-3,
-            unit="m/s",
-            source=f"{EIGENMODES_SOURCE} (low-gain polar speed law; target is our setting)",
-        ),
-    ]
-    return rows, [fig]
+    source = (
+        f"{EIGENMODES_SOURCE}, eq. 25 and Fig. 6 (experiment: max 1.69; a simulation need "
+        "only show eta > 1)"
+    )
+    rows, figs = [], []
+    dense = SimOptions(rtol=1e-9, atol=1e-9, max_events=5000, dense_dt=1e-3)  # for max |phi|
+    for pitch, t_end, label in ((False, t_final, ""), (True, t_pitch, ".pitch_free")):
+        traj = hop_quadruped(t_end, pitch=pitch, options=dense if pitch else None)
+        x = takeoff_states(traj)
+        names = traj.system.state_names
+        wj, wm = x[:, names.index("W_joint")], x[:, names.index("W_motor")]
+        figs.append(f"quadruped{'-pitch' if pitch else ''}-eta.png")
+        fig = plot_hopping_efficiency(traj, np.diff(wj) / np.diff(wm))
+        if pitch:  # the trunk pitch beside height and speed
+            fig.axes[1].plot(traj.t, traj.output("pitch") / 10, label="pitch / 10 [rad]")
+            fig.axes[1].legend(fontsize=7)
+        Path(out).mkdir(parents=True, exist_ok=True)
+        fig.savefig(Path(out) / figs[-1], dpi=DPI)
+        trunk = "pitching trunk (k_phi, d_phi, c_world)" if pitch else "trunk pitch locked"
+        rows += [
+            row(
+                f"modal_hopping{label}.eta (last period)",
+                efficiency(traj),
+                1.0,
+                compare="at_least",
+                source=source,
+                note=f"{len(x)} hops; {trunk}",
+            ),
+            row(
+                f"modal_hopping{label}.forward_speed (last takeoff)",
+                float(x[-1, names.index("xd")]),
+                v_des,
+                tolerance=5e-3,
+                unit="m/s",
+                source=f"{EIGENMODES_SOURCE} (low-gain polar speed law; target is our setting)",
+                note=trunk,
+            ),
+        ]
+        if pitch:
+            largest = float(np.abs(traj.output("pitch")).max())
+            rows.append(
+                row(
+                    "modal_hopping.pitch_free.max_abs_pitch (last period)",
+                    pitch_amplitude(traj),
+                    "bounded (no tip-over)",
+                    compare="check",
+                    ok=largest < np.pi / 4,
+                    unit="rad",
+                    source=f"{EIGENMODES_SOURCE} (the robot hops; no pitch control or "
+                    "pitch number printed)",
+                    note=f"largest |phi| of the run {largest:.3g} rad (< pi/4 passes)",
+                )
+            )
+    return rows, figs

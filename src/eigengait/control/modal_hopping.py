@@ -31,6 +31,18 @@ implements them in the modal coordinates of eq. 12 (``q = W z``, ``W = [[-1, 1],
 * forward speed along the polar mode (repetitive, low gain): the polar command of both
   legs is ``psi``, updated at every takeoff, ``psi+ = psi + k_v (xd - v_des)`` (a larger
   ``psi`` places the feet further ahead and brakes);
+* trunk pitch (ADDITION: the eigenmodes paper prints no pitch control; the modal matching
+  paper's multi-leg extension, section V-E, splits the task coordinates into trunk
+  translation ``x_t``, trunk rotation ``x_r`` and internal tension, and asks that the
+  rotation be "regulated to zero" in stance): in ``stance`` and ``push`` a low-gain
+  potential and damper on the trunk rotation acts through the radial modes of the two
+  legs in opposite senses, the radial command of the front (hind) leg being raised
+  (lowered) by ``k_phi phi + d_phi phid`` (nose up: the rest length of the front leg's
+  radial spring shrinks, that of the hind leg grows, and their force difference pitches
+  the trunk down); in
+  ``flight`` the polar command is taken relative to the vertical,
+  ``psi - c_world phi``, so the touchdown leg angle does not follow the trunk pitch
+  (Raibert's foot placement in the world frame);
 * efficiency, eq. 25: the states ``W_joint`` and ``W_motor`` integrate the positive parts
   of ``P_j = qd^T tau`` and ``P_m = theta_m'^T tau`` (all four joints, ``tau`` the spring
   torques), so ``eta`` over a period is the ratio of their increments
@@ -41,11 +53,14 @@ Closed-loop modes: ``compliant_flight``, ``compliant_stance``, ``compliant_push`
 
 Tested on the quadruped with the trunk pitch locked (``modal_quadruped`` with
 ``pitch=False``: the "very high trunk inertia" of the eigenmodes paper's leg design,
-section IV). With a pitching trunk these laws do not stabilise the pitch (the paper gives
-no pitch control) and the robot tips over within a few hops.
+section IV; the pitch terms vanish there) and with the pitching trunk (``pitch=True``).
+Without the pitch terms (``k_phi = d_phi = c_world = 0``) the pitching trunk tips over
+within a few hops. With them the gait is periodic and stable but not a clean pronk: the
+trunk rocks between about -0.08 and +0.26 rad in every period and the hind foot lands
+first.
 
 ASSUMPTIONS (the paper is silent): every gain and threshold in :data:`GAINS`, the servo
-lag, the switching signals, the moment of the speed update.
+lag, the switching signals, the moment of the speed update, the pitch terms.
 """
 
 from __future__ import annotations
@@ -75,6 +90,9 @@ GAINS = {
     "psi0": (0.0, "rad", "polar command before the first update", None, False),
     "d_f": (0.03, "Nms/rad", "joint damping of the flight leg placement", 0.0, False),
     "T_servo": (0.01, "s", "time constant of the motor servo (ASSUMED)", 0.0, True),
+    "k_phi": (0.5, "rad/rad", "stance: differential radial command per rad of pitch", 0.0, False),
+    "d_phi": (0.1, "rad s/rad", "stance: differential radial command per rad/s", 0.0, False),
+    "c_world": (1.0, "", "flight: share of the pitch taken out of the polar command", 0.0, False),
 }
 _PHASES = ("flight", "stance", "push")
 _ARMING = 1e3  # [1/s] lifts the push guard by 1 rad/s per mrad the deflection is short of eps_on
@@ -90,8 +108,10 @@ def modal_hopping_controller(plant: HybridSystem | None = None, **gains: float) 
     """The modal hopping controller for the quadruped ``plant`` (default
     :mod:`~eigengait.robots.modal_quadruped`) as a
     :class:`~eigengait.control.closed_loop.Controller`; ``gains`` override :data:`GAINS`
-    (validated: negative gains or amplitudes, ``eps_off >= eps_on`` raise
-    :class:`~eigengait.errors.ModelError`)."""
+    (validated: negative gains or amplitudes, an ``eps_on`` beyond the folded knee, a
+    ``theta_hat`` at or above ``z1_rest`` and ``c_world`` outside ``[0, 1]`` raise
+    :class:`~eigengait.errors.ModelError`). The pitch gains ``k_phi``, ``d_phi``,
+    ``c_world`` act only on a plant with the trunk pitch ``phi``."""
     plant = plant or _default_plant()
     for key in gains:
         if key not in GAINS:
@@ -103,6 +123,11 @@ def modal_hopping_controller(plant: HybridSystem | None = None, **gains: float) 
             f"(modal_quadruped)"
         )
     values = {n: float(gains.get(n, spec[0])) for n, spec in GAINS.items()}
+    if values["c_world"] > 1.0:
+        raise ModelError(
+            f"c_world ({values['c_world']:g}) must lie in [0, 1]: 0 places the legs relative "
+            f"to the trunk, 1 relative to the vertical"
+        )
     if values["eps_on"] >= math.pi / 2 - values["z1_rest"]:
         raise ModelError(
             f"eps_on ({values['eps_on']:g} rad) cannot be reached: the radial deflection "
@@ -139,11 +164,17 @@ def modal_hopping_controller(plant: HybridSystem | None = None, **gains: float) 
         zeta_m = ca.solve(W, th[leg])
         deflection[leg] = (q[leg][1] - q[leg][0]) / 2 - zeta_m[0]
         tau[leg] = k * (th[leg] - q[leg])
+    # trunk rotation (pitch-locked plant: zero, and the pitch terms vanish)
+    phi, phid = (cb.state(n) if n in plant.state_names else ca.SX(0) for n in ("phi", "phid"))
+    rotation = par["k_phi"] * phi + par["d_phi"] * phid
     for phase in _PHASES:
         flows, p_motor, p_joint = [], 0, 0
-        for leg in LEGS:
+        for leg, side in zip(LEGS, (-1, 1), strict=True):
             radial = par["z1_rest"] - (par["theta_hat"] if phase == "push" else 0)
-            cmd = W @ ca.vertcat(radial, psi)
+            if phase == "flight":  # leg angle w.r.t. the vertical: psi (c_world = 1)
+                cmd = W @ ca.vertcat(radial, psi - par["c_world"] * phi)
+            else:  # nose up (phi > 0): front leg shorter (z1 up), hind leg longer
+                cmd = W @ ca.vertcat(radial + side * rotation, psi)
             if phase == "flight":  # damped leg placement through the inverse elastic map
                 cmd = q[leg] + (k * (cmd - q[leg]) - par["d_f"] * qd[leg]) / k
             rate = (cmd - th[leg]) / par["T_servo"]
@@ -198,7 +229,8 @@ register_controller(
     models={"modal_quadruped": {"pitch": False}},
     settings={n: (d, u, doc) for n, (d, u, doc, _, _) in GAINS.items()},
     init=_drop,
-    summary="modal hopping: radial switching, polar speed law, eta (Lakatos 2017, V-B)",
+    summary="modal hopping: radial switching, polar speed law, trunk pitch law "
+    "(--option pitch=true), eta (Lakatos 2017, V-B)",
     citation=CITATION,
     sim_options={"max_events": 5000},
     t_final=6.0,

@@ -1,8 +1,10 @@
 """Runs of the modal hopping quadruped: the hopping gait, its convergence and the
 efficiency ``eta`` of eq. 25 (eigenmodes paper, section V-B, Fig. 6).
 
-* :func:`hop_quadruped`: the closed loop (pitch locked by default) dropped from 3 cm;
+* :func:`hop_quadruped`: the closed loop (pitch locked by default, ``pitch=True`` for the
+  pitching trunk) dropped from 3 cm;
 * :func:`takeoff_states`: the state at every ``takeoff``;
+* :func:`pitch_amplitude`: the largest ``|phi|`` over the last period;
 * :func:`efficiency`: ``eta`` between two takeoffs from the work states ``W_joint``,
   ``W_motor`` (exact integrals of the positive powers);
 * :func:`efficiency_from_samples`: the same ratio by trapezoidal quadrature of the power
@@ -44,15 +46,17 @@ def quadruped_closed_loop(*, pitch: bool = False, **gains: float) -> HybridSyste
 def hop_quadruped(
     t_final: float = 6.0,
     *,
+    pitch: bool = False,
     system: HybridSystem | None = None,
     init: Mapping[str, float] | None = None,
     options: SimOptions | None = None,
     **gains: float,
 ) -> Trajectory:
-    """Simulate the closed loop from the 3 cm drop at rest
+    """Simulate the closed loop (``system``, default :func:`quadruped_closed_loop` with
+    ``pitch`` and ``gains``) from the 3 cm drop at rest
     (:data:`eigengait.robots.modal_quadruped.DROP`, updated by ``init``) for ``t_final``
     seconds."""
-    system = system or quadruped_closed_loop(**gains)
+    system = system or quadruped_closed_loop(pitch=pitch, **gains)
     start = _drop(system)
     start.update(init or {})
     return simulate(system, start, t_final=t_final, options=options or OPTIONS)
@@ -73,6 +77,14 @@ def _last_period(traj: Trajectory) -> tuple[float, float]:
     if len(times) < 2:
         raise ModelError("efficiency needs a run with at least two takeoffs")
     return float(times[-2]), float(times[-1])
+
+
+def pitch_amplitude(traj: Trajectory) -> float:
+    """The largest trunk pitch ``|phi|`` [rad] over the last period (between the last two
+    takeoffs) of the dense output; zero for the pitch-locked trunk."""
+    t0, t1 = _last_period(traj)
+    sel = (traj.t >= t0) & (traj.t <= t1)
+    return float(np.abs(traj.output("pitch")[sel]).max())
 
 
 def efficiency(traj: Trajectory) -> float:
@@ -101,12 +113,17 @@ def efficiency_from_samples(traj: Trajectory) -> float:
 
 
 def hopping_fixed_point(
-    system: HybridSystem | None = None, *, warmup: float = 8.0, tol: float = 1e-7
+    system: HybridSystem | None = None,
+    *,
+    pitch: bool = False,
+    warmup: float = 8.0,
+    tol: float = 1e-7,
 ) -> tuple[FixedPoint, Floquet, PoincareMap]:
     """Fixed point of the return map at ``takeoff`` after a ``warmup`` second hop and its
-    Floquet multipliers. ``tol`` is the Newton tolerance (the compliant floor limits the
-    attainable residual to about 1e-9)."""
-    system = system or quadruped_closed_loop()
+    Floquet multipliers (``system`` default: :func:`quadruped_closed_loop` with ``pitch``).
+    ``tol`` is the Newton tolerance (the compliant floor limits the attainable residual to
+    about 1e-9)."""
+    system = system or quadruped_closed_loop(pitch=pitch)
     guess = takeoff_states(hop_quadruped(warmup, system=system))[-1]
     pmap = PoincareMap(system, "takeoff", guess=guess, options=OPTIONS)
     fp = find_fixed_point(pmap, options=NewtonOptions(tol=tol))
