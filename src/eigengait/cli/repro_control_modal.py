@@ -6,8 +6,8 @@
   nominal and with the controller's stiffness and trunk inertia off by +-10 %, and the
   fixed point beside the captions' ``chi*`` (:mod:`eigengait.control.modal_jumping_paper`);
 * :func:`modal_hopping_repro`: the planar quadruped with two modal legs hopping with
-  radial energy injection and polar speed control, and its efficiency ``eta`` (eigenmodes
-  paper, section V-B, eq. 25).
+  radial energy injection and polar speed control, trunk pitch locked and free, and its
+  efficiency ``eta`` (eigenmodes paper, section V-B, eq. 25).
 
 The papers print fixed points that depend on unprinted parameters (spec B: "reproduce the
 structure, not the digits"), so the rows compare statements, not digits.
@@ -214,7 +214,7 @@ def modal_hopping_repro(
         takeoff_states,
     )
     from eigengait.sim import SimOptions
-    from eigengait.viz.control_jumping_plots import plot_hopping_efficiency
+    from eigengait.viz.modal_hopping_plots import plot_hopping_efficiency
     from eigengait.viz.plots import DPI
 
     v_des = GAINS["v_des"][0]
