@@ -31,6 +31,8 @@ failing reproduction is recorded with its error and the demo goes on.
 * ``compass_stability``: the compass gait's spectral radius minimised (spec M3);
 * ``ocp_tutorial``: single vs multiple shooting on the tutorial problem (spec M1);
 * ``ocp_periodic_slip``: an energy-optimal periodic gait, replayed, with its multipliers;
+* ``flipflop_stability``: the flip-flop robot of spec B5: periodic OCP, closure of the
+  period, monodromy spectral radius before and after stability optimisation (spec M3);
 * ``oja_jumping``: the jumping-leg optimal reference of Stratmann et al. 2017, Fig. 1
   (demo size: 1 jump; the paper's 8 with ``jumps=8``, minutes). The Fig. 2 studies
   (:func:`eigengait.cli.repro_ocp.oja_alpha`) take minutes and are not part of the demo.
@@ -48,6 +50,7 @@ from typing import Any
 from eigengait.cli.repro_control import oja_bang_bang
 from eigengait.cli.repro_control_eigenmanifold import eigenmanifold_trotting
 from eigengait.cli.repro_control_modal import modal_hopping_repro, modal_jumping_repro
+from eigengait.cli.repro_flipflop import flipflop_stability
 from eigengait.cli.repro_manifolds import TROT_SOURCE, duffing_backbone, pslip_swing_manifold
 from eigengait.cli.repro_modes import eigenmodes_fig4, modal_matching, modes_reference
 from eigengait.cli.repro_ocp import ocp_periodic_slip, ocp_tutorial, oja_jumping
@@ -244,6 +247,14 @@ REPRODUCTIONS: tuple[Reproduction, ...] = (
         oja_jumping,
         kwargs={"jumps": 1, "intervals": (10, 6, 25)},
         seed="oja",
+    ),
+    Reproduction(
+        "flipflop_stability",
+        "Flip-flop robot: periodic OCP, period closure, spectral radius before/after",
+        "Mombaur, Fast Motions 2006 (spec B5, M2-M3)",
+        ("flipflop",),
+        flipflop_stability,
+        seed="book",
     ),
 )
 

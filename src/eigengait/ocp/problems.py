@@ -161,6 +161,33 @@ register_problem(
 )
 
 
+def _flipflop(intervals=36, steps=4, free_durations=0, optimise=0, evaluations=200, spread=0.5):
+    from eigengait.ocp.flipflop import optimise_stability, solve_periodic_flipflop
+
+    res = solve_periodic_flipflop(
+        intervals=int(intervals), steps=int(steps), free_durations=bool(free_durations)
+    )
+    summary = res.as_dict()
+    if optimise:
+        stab = optimise_stability(res, max_evaluations=int(evaluations), spread=float(spread))
+        summary["stability"] = stab.as_dict()
+    return ProblemResult(summary, res.solution)
+
+
+register_problem(
+    "flipflop",
+    _flipflop,
+    "spec B5 flip-flop: periodic OCP (contact + flight, leg/arm swap), monodromy spectrum, "
+    "optionally (optimise=1) stability optimisation",
+    intervals=36,
+    steps=4,
+    free_durations=0,
+    optimise=0,
+    evaluations=200,
+    spread=0.5,
+)
+
+
 def parse_setting(text: str) -> tuple[str, object]:
     """``"key=value"`` -> ``(key, number or string)``."""
     if "=" not in text:

@@ -31,6 +31,7 @@ _REGISTRY: dict[str, str] = {
     "spring_double_pendulum": "eigengait.robots.spring_double_pendulum",
     "modal_quadruped": "eigengait.robots.modal_quadruped",
     "cart_pendulum": "eigengait.robots.cart_pendulum",
+    "flipflop": "eigengait.robots.flipflop",
 }
 
 
