@@ -12,7 +12,8 @@ CPU time because the machine may be shared), the CPU time per iteration and both
 relative to the 1-jump solve measured in the same run (ratios only: absolute times
 depend on the machine).
 
-    python benchmarks/ocp_scaling.py [--jumps 1,2,4,8,16,32] [--out results.json]
+    python benchmarks/ocp_scaling.py [--jumps 1,2,4,8,16,32] [--steps 1] [--warm]
+        [--intervals 15,20,40] [--out results.json]
 """
 
 from __future__ import annotations
@@ -35,6 +36,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jumps", default="1,2,4,8,16,32")
     ap.add_argument("--steps", type=int, default=2, help="RK4 steps per interval")
+    ap.add_argument(
+        "--intervals",
+        default="15,10,40",
+        help="mesh intervals (later stance, flight, first stance); the reference mesh of "
+        "eigengait.ocp.jumping is 15,20,40 with --steps 1 (with 10 flight intervals one "
+        "RK4 step per interval is outside RK4's stability region in flight, so the "
+        "heights of --steps 1 at 15,10,40 are not converged; the timings still are "
+        "those of the NLP)",
+    )
     ap.add_argument("--out", help="write the per-jump summaries as JSON")
     ap.add_argument(
         "--seconds-per-jump",
@@ -51,6 +61,7 @@ def main() -> None:
     )
     args = ap.parse_args()
     ladder = [int(j) for j in args.jumps.split(",")]
+    intervals = tuple(int(n) for n in args.intervals.split(","))
     method = MultipleShooting(args.steps)
     cold = SolverOptions(tol=1e-6, max_iter=1500, throw=False)
     warm = SolverOptions(
@@ -66,7 +77,7 @@ def main() -> None:
     )
     for jumps in ladder:
         limit = max(6.0, args.seconds_per_jump * jumps)
-        ocp = jumping_ocp(JumpSetup(jumps, max_time=limit))
+        ocp = jumping_ocp(JumpSetup(jumps, "constant", *intervals, max_time=limit))
         guess = first_guess(ocp) if sol is None else extend_guess(ocp, sol)
         t0, c0 = time.perf_counter(), time.process_time()
         options = warm if (args.warm and sol is not None) else cold

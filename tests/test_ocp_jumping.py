@@ -80,13 +80,40 @@ def test_guess_continuation_shapes(one_jump):
     assert len(g.x) == 6
 
 
-@pytest.mark.slow
-def test_eight_jumps_reference():
-    """The paper's 8-jump reference (minutes): alpha* = 1.75 pi, peaks converging."""
-    sol = solve_jumping(JumpSetup(8), method=MultipleShooting(2))
-    s = jump_summary(sol)
-    assert sol.success
-    assert abs(s["alpha_over_pi"] - 1.75) < 0.05
-    peaks = np.array(s["peak_heights_cm"][:-1])
-    assert np.all(np.diff(peaks[1:]) >= -1e-3)  # non-decreasing toward the limit cycle
-    assert s["bang_bang_fraction"] > 0.6
+def test_summary_and_figure(one_jump, tmp_path):
+    """The Fig. 1 quantities of a one-jump optimum: the switch of theta_hat nearest the
+    launching compression lies within one control interval of its lowest trunk position,
+    and that interpolated time agrees with the lowest node of x_b2; the figure is drawn."""
+    from eigengait.ocp.plots import plot_jumping
+
+    s = jump_summary(one_jump)
+    assert len(s["peak_times_s"]) == 1 and len(s["lowest_times_s"]) == 1
+    assert s["switch_to_lowest_point_s"] <= s["stance_interval_s"]
+    ph = one_jump.phases[0]
+    t_node_low = ph.t[int(np.argmin(ph.x[:, 1]))]
+    assert abs(t_node_low - s["lowest_times_s"][0]) <= ph.duration / COARSE.first_stance_intervals
+    path = plot_jumping(one_jump, str(tmp_path / "fig1.png"), summary=s)
+    assert (tmp_path / "fig1.png").stat().st_size > 1000 and path.endswith("fig1.png")
+
+
+def test_last_lowest_time_interpolates_the_velocity_zero():
+    from eigengait.ocp.jumping import _last_lowest_time
+
+    t = np.linspace(0.0, 1.0, 11)
+    zd = np.cos(2 * np.pi * t + np.pi / 2)  # = -sin: minima of z where zd turns positive
+    assert _last_lowest_time(t, zd) == pytest.approx(0.5, abs=1e-12)
+    assert _last_lowest_time(t, np.ones(11)) is None
+
+
+def test_reference_setup_uses_the_reference_mesh():
+    from eigengait.ocp.jumping import REFERENCE_INTERVALS, reference_setup
+
+    s = reference_setup(8, "time_varying")
+    assert (s.stance_intervals, s.flight_intervals, s.first_stance_intervals) == (
+        REFERENCE_INTERVALS
+    )
+    assert s.jumps == 8 and s.alpha == "time_varying"
+
+
+# The paper-size checks (8 jumps, the sweep, alpha(t), the replay) are the slow tests in
+# tests/test_ocp_jumping_sweep.py.

@@ -32,8 +32,9 @@ failing reproduction is recorded with its error and the demo goes on.
 * ``ocp_tutorial``: single vs multiple shooting on the tutorial problem (spec M1);
 * ``ocp_periodic_slip``: an energy-optimal periodic gait, replayed, with its multipliers;
 * ``oja_jumping``: the jumping-leg optimal reference of Stratmann et al. 2017, Fig. 1
-  (demo size: 1 jump; the paper's 8 with ``jumps=8``, minutes). The Fig. 2 studies
-  (:func:`eigengait.cli.repro_ocp.oja_alpha`) take minutes and are not part of the demo.
+  (demo size: 1 jump). The paper's size, Figs. 1-2 (8 jumps, the 18-value fixed-alpha
+  sweep, alpha(t), the event-exact replay; about 15 CPU minutes), is not part of the demo:
+  ``python -m eigengait.cli.repro_ocp --full OUT`` (:data:`eigengait.cli.repro_ocp.OJA_FULL`).
 """
 
 from __future__ import annotations

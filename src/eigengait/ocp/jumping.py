@@ -24,8 +24,10 @@ ASSUMPTIONS (the paper is silent or ambiguous):
   trunk has no vertical acceleration ("we choose the height of the base that prevents any
   initial vertical acceleration"): :func:`standing_state`.
 * Jumping height = apex trunk height minus the standing height of that initial state.
-* Stance durations: the first stance up to 3 s (the leg may pump before the first
-  liftoff), every later stance at most 0.3 s, i.e. one compression per stance as in the
+* Stance durations: the first stance up to 1 s (the leg may pump before the first
+  liftoff; one 8-jump local optimum pumps for 0.46 s, the one found from scratch uses
+  the full 1 s, 0.002 cm higher at the last apex), every later stance at most 0.3 s,
+  i.e. one compression per stance as in the
   paper's Fig. 1 (without the bound the optimum stays on the ground longer to pump: a
   stance has no impact loss). Flights up to 0.5 s.
 * Link inertias: the zoo's uniform rods (the paper's came from CAD).
@@ -44,7 +46,7 @@ from eigengait.errors import ModelError
 from eigengait.ocp.builder import OCPBuilder
 from eigengait.ocp.guess import OCPGuess
 from eigengait.ocp.problem import OCP
-from eigengait.ocp.solution import OCPSolution
+from eigengait.ocp.solution import OCPError, OCPSolution
 from eigengait.ocp.solve import SolverOptions, solve_ocp
 
 THETA0 = (-0.5, 0.5)
@@ -52,6 +54,13 @@ THETA_MAX = 0.15
 ALPHA_STAR = 1.75 * np.pi
 STANCE_MAX = 0.3  # s, longest stance after the first (one compression per stance, Fig. 1)
 FIRST_STANCE_MAX = 1.0  # s, longest first stance (the leg pumps from rest before liftoff)
+#: The reference mesh (issue 7, acceptance 2): intervals (stance, flight, first stance) and
+#: RK4 steps per interval of the 8-jump solves. The flights need steps of <= 8 ms (the
+#: damped leg in the air has a real eigenvalue near -210 1/s, outside RK4's stability
+#: region at the 15-20 ms of one step over 10 intervals); the stance dynamics (2.6 and
+#: 3.2 Hz) are resolved by one step per interval. Convergence check in docs/ocp.md.
+REFERENCE_INTERVALS = (15, 20, 40)
+REFERENCE_STEPS = 1
 PAPER = {
     "alpha_star_over_pi": 1.75,
     "limit_height_cm": 4.77,
@@ -88,6 +97,11 @@ def standing_state(theta0=THETA0) -> np.ndarray:
 
 @dataclass(frozen=True)
 class JumpSetup:
+    """Size and variant of the jumping OCP: ``jumps``; ``alpha`` ``"constant"`` (a free
+    static), ``"time_varying"`` (a control) or a fixed value; mesh intervals of the later
+    stances, the flights and the first stance; the total time limit (paper: 6 s); the SEA
+    rest posture ``theta0``."""
+
     jumps: int
     alpha: str | float = "constant"  # "constant" (free static), "time_varying", or a value
     stance_intervals: int = 15
@@ -95,6 +109,12 @@ class JumpSetup:
     first_stance_intervals: int = 40
     max_time: float = 6.0
     theta0: tuple[float, float] = THETA0
+
+
+def reference_setup(jumps: int = 8, alpha: str | float = "constant") -> JumpSetup:
+    """:class:`JumpSetup` on the reference mesh ``REFERENCE_INTERVALS`` (solve it with
+    ``MultipleShooting(REFERENCE_STEPS)``)."""
+    return JumpSetup(jumps, alpha, *REFERENCE_INTERVALS)
 
 
 def jumping_ocp(setup: JumpSetup) -> OCP:
@@ -204,6 +224,15 @@ def _fit_controls(v, nv):
     return out
 
 
+def solver_options(*, warm: bool = False) -> SolverOptions:
+    """IPOPT settings of the jumping solves: tolerance 1e-6; ``warm`` for a solve started
+    from a neighbouring solution (continuation in jumps, ``alpha`` or the mesh): a small
+    initial barrier parameter and bound push, so IPOPT does not first push the iterate
+    away from the good guess (an order of magnitude fewer iterations here)."""
+    extra = {"mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6} if warm else {}
+    return SolverOptions(tol=1e-6, max_iter=1500, throw=False, extra=extra)
+
+
 def solve_jumping(
     setup: JumpSetup,
     *,
@@ -213,29 +242,47 @@ def solve_jumping(
     ladder: tuple[int, ...] = (1, 2, 4, 8, 16, 32),
 ) -> OCPSolution:
     """Solve the ``setup.jumps``-jump problem, by continuation over ``ladder`` (1 -> 2 ->
-    4 -> ... jumps) unless a ``guess`` is given."""
-    options = options or SolverOptions(tol=1e-6, max_iter=1000)
-    ocp = jumping_ocp(setup)
+    4 -> ... jumps, the continued solves with :func:`solver_options` ``warm=True``)
+    unless a ``guess`` is given. ``options`` replaces the settings of every solve."""
     if guess is not None:
-        return solve_ocp(ocp, guess, method=method, options=options)
+        ocp = jumping_ocp(setup)
+        sol = solve_ocp(ocp, guess, method=method, options=options or solver_options(warm=True))
+        return _succeeded(sol, "from the given guess")
     steps = [n for n in ladder if n < setup.jumps] + [setup.jumps]
     sol = None
     for n in steps:
         sub = jumping_ocp(JumpSetup(**{**setup.__dict__, "jumps": n}))
         g = first_guess(sub) if sol is None else extend_guess(sub, sol)
-        sol = solve_ocp(sub, g, method=method, options=options)
+        opts = options or solver_options(warm=sol is not None)
+        sol = _succeeded(solve_ocp(sub, g, method=method, options=opts), f"continuation {steps}")
+    return sol
+
+
+def _succeeded(sol: OCPSolution, context: str) -> OCPSolution:
+    if not sol.success:
+        raise OCPError(
+            f"{sol.ocp.name}: IPOPT did not succeed ({sol.status}, {context}); worst "
+            f"constraints {list(sol.worst_constraints)[:3]}",
+            status=sol.status,
+            solution=sol,
+        )
     return sol
 
 
 def jump_summary(sol: OCPSolution) -> dict:
     """Reported quantities of a jumping solution (Stratmann et al. 2017, III-B):
     jumping heights per flight (apex trunk height over the standing height, from the
-    nodes), period of the last jump, exponential fit ``h_inf - A exp(-t / tau)`` of the
-    peaks (needs >= 4 jumps), bang-bang fraction of the stance controls and the largest
-    time between a switch of ``theta_hat`` and the lowest trunk position of its stance."""
+    nodes) and their times, period of the last jump, exponential fit
+    ``h_inf - A exp(-t / tau)`` of the peaks (needs >= 4 jumps), bang-bang fraction of
+    the stance controls, and per stance the time between the switch of ``theta_hat``
+    and the lowest trunk position of the compression that launches the jump (the last
+    sign change of ``x_b2d`` from - to +, linear between the nodes); its largest value
+    is ``switch_to_lowest_point_s`` (paper: < 9.4 ms, "restricted by the numerical
+    resolution"; ours is restricted by the control mesh ``stance_interval_s``)."""
     z0 = standing_state()[1]
-    j = sol.ocp.system.state_names.index("x_b2")
-    peaks, times, switch_gap, saturated, total = [], [], 0.0, 0, 0
+    names = sol.ocp.system.state_names
+    j, jd = names.index("x_b2"), names.index("x_b2d")
+    peaks, times, gaps, switches, lows, saturated, total = [], [], [], [], [], 0, 0
     for ph in sol.phases:
         if ph.mode == "flight":
             i = int(np.argmax(ph.x[:, j]))
@@ -245,16 +292,21 @@ def jump_summary(sol: OCPSolution) -> dict:
         amp = ph.v[:, 0]
         saturated += int(np.sum(np.abs(amp) >= 0.98 * THETA_MAX))
         total += len(amp)
-        flips = np.nonzero(np.sign(amp[1:]) * np.sign(amp[:-1]) < 0)[0]
-        t_low = ph.t[int(np.argmin(ph.x[:, j]))]
-        if flips.size and 0 < np.argmin(ph.x[:, j]) < len(ph.t) - 1:
-            gaps = np.abs(ph.t[flips + 1] - t_low)
-            switch_gap = max(switch_gap, float(gaps.min()))
+        flips = ph.t[1:-1][np.sign(amp[1:]) * np.sign(amp[:-1]) < 0]
+        t_low = _last_lowest_time(ph.t, ph.x[:, jd])
+        if flips.size and t_low is not None:
+            k = int(np.argmin(np.abs(flips - t_low)))
+            switches.append(float(flips[k]))
+            lows.append(t_low)
+            gaps.append(abs(float(flips[k]) - t_low))
     out = {
         "peak_heights_cm": [100 * h for h in peaks],
+        "peak_times_s": times,
         "final_height_cm": 100 * peaks[-1],
         "bang_bang_fraction": saturated / max(total, 1),
-        "switch_to_lowest_point_s": switch_gap,
+        "switch_times_s": switches,
+        "lowest_times_s": lows,
+        "switch_to_lowest_point_s": max(gaps, default=float("nan")),
         "durations_s": sol.durations.tolist(),
         "stance_interval_s": max(
             ph.duration / spec.intervals
@@ -272,6 +324,17 @@ def jump_summary(sol: OCPSolution) -> dict:
     return out
 
 
+def _last_lowest_time(t: np.ndarray, zd: np.ndarray) -> float | None:
+    """Time of the last minimum of the trunk height: the last crossing of ``x_b2d``
+    from negative to non-negative, linearly interpolated between the nodes."""
+    idx = np.nonzero((zd[:-1] < 0) & (zd[1:] >= 0))[0]
+    if not idx.size:
+        return None
+    i = int(idx[-1])
+    s = zd[i] / (zd[i] - zd[i + 1])
+    return float(t[i] + s * (t[i + 1] - t[i]))
+
+
 def _exponential_fit(t: np.ndarray, h: np.ndarray) -> dict:
     """Least-squares fit ``h = h_inf - A exp(-t / tau)`` (scipy: a curve fit, not
     something CasADi offers)."""
@@ -281,7 +344,11 @@ def _exponential_fit(t: np.ndarray, h: np.ndarray) -> dict:
         return h_inf - amp * np.exp(-tt / tau)
 
     try:
-        (h_inf, _amp, tau), _ = curve_fit(model, t, h, p0=(h[-1], h[-1] - h[0], 1.0), maxfev=20000)
+        (h_inf, amp, tau), _ = curve_fit(model, t, h, p0=(h[-1], h[-1] - h[0], 1.0), maxfev=20000)
     except RuntimeError:
         return {"fit": "failed"}
-    return {"limit_height_cm": 100 * float(h_inf), "time_constant_s": float(tau)}
+    return {
+        "limit_height_cm": 100 * float(h_inf),
+        "time_constant_s": float(tau),
+        "fit_amplitude_cm": 100 * float(amp),
+    }

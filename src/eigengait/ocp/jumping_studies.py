@@ -9,17 +9,35 @@ is units of pi: ``alpha in [1.1 pi, 1.95 pi]``.
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Callable
+
 import numpy as np
 
-from eigengait.ocp.jumping import JumpSetup, extend_guess, jump_summary, jumping_ocp, solve_jumping
+from eigengait.errors import SimulationError
+from eigengait.ocp.jumping import (
+    JumpSetup,
+    extend_guess,
+    jump_summary,
+    jumping_ocp,
+    solve_jumping,
+    solver_options,
+)
 from eigengait.ocp.solution import OCPSolution
 from eigengait.ocp.solve import SolverOptions, solve_ocp
 
 SWEEP = (1.1 * np.pi, 1.95 * np.pi)
 
 
-def _options() -> SolverOptions:
-    return SolverOptions(tol=1e-6, max_iter=1000, throw=False)
+def _options(max_iter: int = 1500):
+    o = solver_options(warm=True)
+    return SolverOptions(**{**o.__dict__, "max_iter": max_iter})
+
+
+#: IPOPT iterations allowed per sweep value: a neighbour's solution is a close guess
+#: (about 20-150 iterations); values without any jump in the first stance are infeasible
+#: and would otherwise spend the whole default limit in IPOPT's restoration phase.
+SWEEP_MAX_ITER = 300
 
 
 def alpha_sweep(
@@ -29,29 +47,46 @@ def alpha_sweep(
     constant: OCPSolution | None = None,
     method="multiple_shooting",
     setup: JumpSetup | None = None,
+    give_up_after: int = 2,
+    log: Callable[[str], None] | None = None,
 ) -> dict:
     """Final jumping height for ``n`` fixed ``alpha`` in ``SWEEP`` (NaN where IPOPT does
     not succeed, with its status), by continuation in ``alpha`` outwards from the
-    constant-``alpha`` optimum ``constant`` (solved if not given)."""
+    constant-``alpha`` optimum ``constant`` (solved if not given), each solve started
+    from its neighbour's solution with at most ``SWEEP_MAX_ITER`` iterations. After
+    ``give_up_after`` failures in a row the rest of that direction is not attempted
+    (status ``"not attempted: continuation lost"``); ``log`` gets one line per solve."""
     base = setup or JumpSetup(jumps)
     if constant is None:
         constant = solve_jumping(base, method=method)
     alphas = np.linspace(*SWEEP, n)
     start = int(np.argmin(np.abs(alphas - constant.static("alpha"))))
-    heights, status = np.full(n, np.nan), [""] * n
+    heights, status = np.full(n, np.nan), ["not attempted: continuation lost"] * n
+    iterations = [0] * n
     for order in (range(start, n), range(start - 1, -1, -1)):
-        prev = constant
+        prev, failures = constant, 0
         for i in order:
+            if failures >= give_up_after:
+                break
             ocp = jumping_ocp(JumpSetup(**{**base.__dict__, "alpha": float(alphas[i])}))
-            sol = solve_ocp(ocp, extend_guess(ocp, prev), method=method, options=_options())
-            status[i] = sol.status
+            guess = extend_guess(ocp, prev)
+            sol = solve_ocp(ocp, guess, method=method, options=_options(SWEEP_MAX_ITER))
+            status[i], iterations[i] = sol.status, sol.iterations
             if sol.success:
                 heights[i] = jump_summary(sol)["final_height_cm"]
-                prev = sol
+                prev, failures = sol, 0
+            else:
+                failures += 1
+            if log is not None:
+                log(
+                    f"alpha {alphas[i] / np.pi:.3f} pi: {sol.status}, {sol.iterations} it, "
+                    f"{heights[i]:.3f} cm"
+                )
     return {
         "alphas": alphas.tolist(),
         "heights_cm": heights.tolist(),
         "status": status,
+        "iterations": iterations,
         "constant": constant,
     }
 
@@ -84,3 +119,77 @@ def solve_alpha_t(
         "constant_height_cm": h_c,
         "gain_percent": 100 * (h_t - h_c) / h_c,
     }
+
+
+def alpha_t_summary(sol: OCPSolution) -> dict:
+    """Structure of an ``alpha(t)`` optimum (paper IV-B2, Fig. 2(B)): bang-bang fraction
+    of ``theta_hat``, ``alpha`` at the first and last stance interval of every later
+    stance (paper: equal to 1.75 pi there) and its largest jump between two intervals of a
+    stance (paper: one jump from 2 pi to pi at the lowest trunk position)."""
+    s = jump_summary(sol)
+    stances = [ph for ph in sol.phases if ph.mode == "stance"][1:]
+    ends = [(float(ph.v[0, 1]), float(ph.v[-1, 1])) for ph in stances]
+    jumps = [float(np.max(np.abs(np.diff(ph.v[:, 1])))) for ph in stances if len(ph.v) > 1]
+    return {
+        "final_height_cm": s["final_height_cm"],
+        "bang_bang_fraction": s["bang_bang_fraction"],
+        "alpha_at_stance_ends_over_pi": (np.array(ends) / np.pi).tolist(),
+        "largest_alpha_jump_over_pi": max(jumps, default=0.0) / np.pi,
+        "switch_to_lowest_point_s": s["switch_to_lowest_point_s"],
+    }
+
+
+def replay_from_phase(sol: OCPSolution, k: int):
+    """:meth:`~eigengait.ocp.OCPSolution.resimulate` of phases ``k, k+1, ...`` of ``sol``
+    from the OCP's first node of phase ``k`` (for the jumping reference ``k = 1``: from
+    the first liftoff on, past the grazing arc of the first stance, docs/ocp.md)."""
+    ocp = dataclasses.replace(sol.ocp, phases=sol.ocp.phases[k:])
+    return dataclasses.replace(sol, ocp=ocp, phases=sol.phases[k:]).resimulate()
+
+
+def oja_reference(
+    *,
+    jumps: int = 8,
+    n: int = 18,
+    setup: JumpSetup | None = None,
+    method="multiple_shooting",
+    replay: bool = True,
+    constant: OCPSolution | None = None,
+    log: Callable[[str], None] | None = None,
+) -> dict:
+    """Sections III-B and IV-B of Stratmann et al. (2017) in one run: the constant-``alpha``
+    optimum (``constant``, its :func:`jump_summary` ``summary`` and, with ``replay``, its
+    event-exact :meth:`~eigengait.ocp.OCPSolution.resimulate` ``replay``), the fixed-``alpha``
+    sweep ``sweep`` (:func:`alpha_sweep`) and the ``alpha(t)`` optimum ``alpha_t``
+    (:func:`solve_alpha_t`, with :func:`alpha_t_summary` as ``alpha_t_summary``).
+    ``constant``: a constant-``alpha`` optimum of ``setup`` already at hand; ``log`` gets
+    a line per solve."""
+    base = setup or JumpSetup(jumps)
+    constant = constant or solve_jumping(base, method=method)
+    out = {"constant": constant, "summary": jump_summary(constant)}
+    if log is not None:
+        log(f"constant alpha: {constant.status}, {out['summary']['final_height_cm']:.3f} cm")
+    if replay:
+        out["replay_restarted"] = constant.resimulate(restart_phases=True)
+        out["replay_after_first_stance"] = replay_from_phase(constant, 1)
+        try:
+            out["replay"] = constant.resimulate()
+        except SimulationError as err:  # the replay left the OCP trajectory: say so
+            out["replay_error"] = str(err)
+    if log is not None and replay:
+        log(
+            f"replay from each phase's start: mismatch {out['replay_restarted'].mismatch:.3g}; "
+            f"from the first liftoff: {out['replay_after_first_stance'].mismatch:.3g}; "
+            f"from the initial state: "
+            + (f"{out['replay'].mismatch:.3g}" if "replay" in out else out["replay_error"])
+        )
+    out["sweep"] = alpha_sweep(
+        jumps=jumps, n=n, constant=constant, method=method, setup=base, log=log
+    )
+    tv = solve_alpha_t(jumps=jumps, constant=constant, method=method, setup=base)
+    out["alpha_t"] = tv
+    if log is not None:
+        log(f"alpha(t): {tv['status']}, gain {tv['gain_percent']:.3f} %")
+    if tv["solution"].success:
+        out["alpha_t_summary"] = alpha_t_summary(tv["solution"])
+    return out

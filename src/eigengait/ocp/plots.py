@@ -49,35 +49,67 @@ def plot_solution(sol, path: str, *, states: Sequence[str] | None = None) -> str
 
 
 def plot_jumping(sol, path: str, *, summary: dict | None = None) -> str:
-    """Fig. 1 style: (B) joint coordinates, (C) trunk height with peak heights and
-    their exponential fit, (D) the controller amplitude ``theta_hat``."""
+    """Fig. 1 style: (B) joint coordinates; (C) trunk height with the peak heights and
+    their exponential fit on a second axis; (D) the controller amplitude ``theta_hat``.
+    The switches of ``theta_hat`` (dotted lines) and the lowest trunk positions of the
+    launching compressions (triangles) are marked; stances are shaded."""
+    from eigengait.ocp.jumping import jump_summary, standing_state
+
     plt = _plt()
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    s = summary or jump_summary(sol)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
     for q in ("q1", "q2"):
         axes[0].plot(*sol.state(q), lw=1, label=q)
-    axes[0].set_ylabel("joint angle [rad]")
-    axes[0].legend(fontsize=8)
+    axes[0].set_ylabel("(B) joint angle [rad]")
+    axes[0].legend(fontsize=8, loc="upper left")
+    z0 = 100 * standing_state()[1]
     t, z = sol.state("x_b2")
-    axes[1].plot(t, 100 * z, lw=1)
-    axes[1].set_ylabel("trunk height [cm]")
-    if summary and "peak_heights_cm" in summary:
-        from eigengait.ocp.jumping import standing_state
-
-        z0 = 100 * standing_state()[1]
-        tp = [ph.t[int(np.argmax(ph.x[:, 1]))] for ph in sol.phases if ph.mode == "flight"]
-        axes[1].plot(tp, z0 + np.array(summary["peak_heights_cm"]), "o", ms=4, label="peaks")
-        if "limit_height_cm" in summary:
-            axes[1].axhline(z0 + summary["limit_height_cm"], ls="--", lw=0.8, label="fit limit")
-        axes[1].legend(fontsize=8)
+    axes[1].plot(t, 100 * z - z0, lw=1, color="k")
+    lows = np.array(s.get("lowest_times_s", []))
+    if lows.size:
+        axes[1].plot(
+            lows,
+            100 * sol.interpolate(lows)[:, 1] - z0,
+            "v",
+            ms=4,
+            color="C3",
+            label="lowest trunk position",
+        )
+    axes[1].set_ylabel("(C) trunk height over standing [cm]")
+    tp, hp = np.array(s["peak_times_s"]), np.array(s["peak_heights_cm"])
+    right = axes[1].twinx()
+    right.plot(tp, hp, "o", ms=4, color="C0", label="peak heights")
+    if "limit_height_cm" in s:
+        tt = np.linspace(0, tp[-1], 200)
+        fit = s["limit_height_cm"] - s["fit_amplitude_cm"] * np.exp(-tt / s["time_constant_s"])
+        right.plot(
+            tt,
+            fit,
+            "--",
+            lw=0.8,
+            color="C0",
+            label=f"fit: {s['limit_height_cm']:.2f} cm, tau {s['time_constant_s']:.2f} s",
+        )
+    right.set_ylabel("peak height [cm]", color="C0")
+    right.set_ylim(min(hp.min(), 0) - 0.2, hp.max() + 0.3)
+    right.legend(fontsize=7, loc="center right", framealpha=0.9)
+    if lows.size:
+        axes[1].legend(fontsize=7, loc="upper left")
     t, v = sol.control("theta_hat")
-    axes[2].step(t, v, where="post")
-    axes[2].set_ylabel("theta_hat [rad]")
+    axes[2].step(t, v, where="post", color="k", lw=1)
+    axes[2].set_ylabel("(D) theta_hat [rad]")
     axes[2].set_xlabel("t [s]")
     for a in axes:
         for ph in sol.phases:
             if ph.mode == "stance":
                 a.axvspan(ph.t[0], ph.t[-1], color="0.92", lw=0)
-    fig.suptitle(f"{sol.ocp.name}: {sol.status}", fontsize=9)
+    for ts in s.get("switch_times_s", []):
+        for a in axes[1:]:
+            a.axvline(ts, ls=":", lw=0.7, color="C3")
+    title = f"{sol.ocp.name}: {sol.status}"
+    if "alpha_over_pi" in s:
+        title += f", alpha* = {s['alpha_over_pi']:.3f} pi"
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -87,13 +119,20 @@ def plot_jumping(sol, path: str, *, summary: dict | None = None) -> str:
 def plot_alpha_sweep(
     alphas: np.ndarray, heights_cm: np.ndarray, path: str, *, alpha_star: float | None = None
 ) -> str:
-    """Fig. 2(A) style: final jumping height against the fixed weight angle (units of pi)."""
+    """Fig. 2(A) style: final jumping height against the fixed weight angle (units of pi);
+    values IPOPT did not solve (NaN) are marked on the axis of the lowest height."""
     plt = _plt()
+    a, h = np.asarray(alphas, float) / np.pi, np.asarray(heights_cm, float)
     fig, ax = plt.subplots(figsize=(5, 3.5))
-    ax.plot(np.asarray(alphas) / np.pi, heights_cm, "o-")
+    ax.plot(a, h, "o-", label="solved")
+    failed = ~np.isfinite(h)
+    if failed.any():
+        low = np.nanmin(h) if (~failed).any() else 0.0
+        ax.plot(a[failed], np.full(failed.sum(), low), "x", color="C3", label="not solved")
+    ax.set_xlim(a.min() - 0.03, a.max() + 0.03)
     if alpha_star is not None:
         ax.axvline(alpha_star / np.pi, ls="--", lw=0.8, label="optimal alpha*")
-        ax.legend(fontsize=8)
+    ax.legend(fontsize=8)
     ax.set_xlabel("alpha [pi]")
     ax.set_ylabel("final jumping height [cm]")
     fig.tight_layout()

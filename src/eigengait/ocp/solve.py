@@ -318,6 +318,10 @@ def _transcribe(ocp: OCP, guess: OCPGuess, tr, asm: _Assembler):
             asm.con(f"{label} end at {ph.link.name}", ind(t0 + T, X[-1], V[-1], asm.s), 0.0, 0.0)
             if ocp.guard_sign:
                 h = T / ph.intervals
+                # a guard that depends on the piecewise-constant controls jumps at the
+                # nodes: keep it >= 0 on both sides, i.e. also at the end of each interval
+                # with that interval's control (else the event happens just before a switch)
+                both_sides = ca.depends_on(ocp.substitute(ph.link.indicator), ocp.controls)
                 for i in range(1, ph.intervals):
                     asm.con(
                         f"{label} no early {ph.link.name}[{i}]",
@@ -325,6 +329,13 @@ def _transcribe(ocp: OCP, guess: OCPGuess, tr, asm: _Assembler):
                         0.0,
                         np.inf,
                     )
+                    if both_sides:
+                        asm.con(
+                            f"{label} no early {ph.link.name}[{i}-]",
+                            ind(t0 + i * h, X[i], V[i - 1], asm.s),
+                            0.0,
+                            np.inf,
+                        )
         prev = (X, V, ph.link)
         phases.append((X, V, T))
         t0 = t0 + T
