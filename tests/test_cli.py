@@ -373,6 +373,26 @@ def test_demo_quick_writes_index_figures_and_animations(capsys, tmp_path):
     assert repro_part.count("<td>pass</td>") == rec["total"]
 
 
+def test_full_runs_a_reproduction_at_the_papers_size(capsys, tmp_path):
+    from eigengait.cli.demo_reproductions import REPRODUCTIONS, Reproduction, run_reproduction
+
+    seen = []
+
+    def fake(out, *, n):
+        seen.append(n)
+        return [], []
+
+    repro = Reproduction("fake", "t", "p", (), fake, kwargs={"n": 1}, seed="oja", full={"n": 8})
+    run_reproduction(tmp_path, repro)
+    run_reproduction(tmp_path, repro, full=True)
+    assert seen == [1, 8]
+    # the demo runs the Oja reference at 1 jump; --full at the paper's 8 with the sweep
+    oja = next(r for r in REPRODUCTIONS if r.key == "oja_jumping")
+    assert oja.kwargs["jumps"] == 1 and oja.full["jumps"] == 8 and oja.full["sweep"] == 18
+    code, _, err = run_json(capsys, "reproduce", "oja", "--out", str(tmp_path), "--full", "--quick")
+    assert code == 2 and "--full and --quick" in err
+
+
 def test_demo_is_kept_as_the_old_name_of_reproduce_all():
     from eigengait.cli.main import build_parser
 

@@ -81,11 +81,13 @@ def run_demo(
     reproductions: Sequence[str] | None = None,
     title: str = "eigengait demo",
     note: str | None = None,
+    full: bool = False,
 ) -> dict:
     """Run the demo into the directory ``out``; returns the summary (also written to
     ``out/summary.json``, with ``out/index.html``). ``reproductions``: keys of the
     reproductions to run (``[]``: none; default: see
-    :func:`~eigengait.cli.demo_reproductions.reproduction_plan`)."""
+    :func:`~eigengait.cli.demo_reproductions.reproduction_plan`); ``full``: run them at
+    the paper's size where the demo runs a smaller one."""
     from eigengait.cli.demo_reproductions import (
         reproduction_ok,
         reproduction_plan,
@@ -109,11 +111,12 @@ def run_demo(
         bar = tqdm(repro_plan, desc="reproductions", unit="repro", disable=not progress, leave=True)
         for repro in bar:
             bar.set_postfix_str(repro.key)
-            repros.append(run_reproduction(out, repro))
+            repros.append(run_reproduction(out, repro, full=full))
         bar.close()
     summary = {
         "eigengait_version": __version__,
         "quick": quick,
+        "full": full,
         "out": str(out),
         "runs": runs,
         "skipped": skipped,

@@ -34,8 +34,9 @@ failing reproduction is recorded with its error and the demo goes on.
 * ``flipflop_stability``: the flip-flop robot of spec B5: periodic OCP, closure of the
   period, monodromy spectral radius before and after stability optimisation (spec M3);
 * ``oja_jumping``: the jumping-leg optimal reference of Stratmann et al. 2017, Fig. 1
-  (demo size: 1 jump; the paper's 8 with ``jumps=8``, minutes). The Fig. 2 studies
-  (:func:`eigengait.cli.repro_ocp.oja_alpha`) take minutes and are not part of the demo.
+  (demo size: 1 jump). The paper's size, Figs. 1-2 (8 jumps, the 18-value fixed-alpha
+  sweep, alpha(t), the event-exact replay; about 15 CPU minutes), is not part of the demo:
+  ``eigengait reproduce oja --full --out OUT`` (:data:`eigengait.cli.repro_ocp.OJA_FULL`).
 """
 
 from __future__ import annotations
@@ -53,7 +54,7 @@ from eigengait.cli.repro_control_modal import modal_hopping_repro, modal_jumping
 from eigengait.cli.repro_flipflop import flipflop_stability
 from eigengait.cli.repro_manifolds import TROT_SOURCE, duffing_backbone, pslip_swing_manifold
 from eigengait.cli.repro_modes import eigenmodes_fig4, modal_matching, modes_reference
-from eigengait.cli.repro_ocp import ocp_periodic_slip, ocp_tutorial, oja_jumping
+from eigengait.cli.repro_ocp import OJA_FULL, ocp_periodic_slip, ocp_tutorial, oja_jumping
 from eigengait.cli.repro_ocp_realtime import compass_stability, nmpc_rti
 from eigengait.cli.repro_orbits import (
     compass_gait,
@@ -82,7 +83,9 @@ class Reproduction:
     the zoo models it needs (``--models`` selects the reproductions whose models were
     asked for); ``cheap`` ones (about a second) run in ``--quick``; ``seed`` is the seed
     document it reproduces (one of :data:`SEEDS`; an entry without one is run by
-    ``reproduce all`` only, and the test suite asks for it to be set)."""
+    ``reproduce all`` only, and the test suite asks for it to be set); ``full``: the
+    keyword arguments of the paper's size where the demo runs a smaller one (``eigengait
+    reproduce SEED --full``)."""
 
     key: str
     title: str
@@ -92,6 +95,7 @@ class Reproduction:
     cheap: bool = False
     kwargs: Mapping[str, Any] = field(default_factory=dict)
     seed: str = UNASSIGNED
+    full: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if self.seed not in (*SEEDS, UNASSIGNED):
@@ -247,6 +251,7 @@ REPRODUCTIONS: tuple[Reproduction, ...] = (
         oja_jumping,
         kwargs={"jumps": 1, "intervals": (10, 6, 25)},
         seed="oja",
+        full=OJA_FULL,
     ),
     Reproduction(
         "flipflop_stability",
@@ -290,7 +295,9 @@ def reproduction_plan(
     return plan
 
 
-def run_reproduction(out: str | Path, repro: Reproduction, **kwargs: Any) -> dict:
+def run_reproduction(
+    out: str | Path, repro: Reproduction, *, full: bool = False, **kwargs: Any
+) -> dict:
     """Run one reproduction into ``out``; never raises. Returns ``key``, ``title``,
     ``paper``, ``rows``, ``figures``, ``passed``, ``total``, ``error`` (``None`` or the
     exception with the last frame of its traceback) and ``wall_time``."""
@@ -309,7 +316,8 @@ def run_reproduction(out: str | Path, repro: Reproduction, **kwargs: Any) -> dic
     }
     t0 = time.perf_counter()
     try:
-        rows, figures = repro.function(out, **{**repro.kwargs, **kwargs})
+        size = repro.full if full and repro.full is not None else repro.kwargs
+        rows, figures = repro.function(out, **{**size, **kwargs})
         record["rows"] = list(rows)
         record["figures"] = [f for f in figures if (out / f).is_file()]
         missing = [f for f in figures if not (out / f).is_file()]

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 
+from eigengait.cli.common import UsageError
 from eigengait.cli.demo_reproductions import SEEDS
 
 
@@ -26,6 +27,12 @@ def register(subparsers) -> None:
     p.add_argument("seed", choices=(*SEEDS, "all"), help="seed document, or all")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument("--quick", action="store_true", help="(all) the cheap subset only")
+    p.add_argument(
+        "--full",
+        action="store_true",
+        help="the paper's size where the demo runs a smaller one (oja: 8 jumps, the "
+        "18-value alpha sweep and alpha(t); about 15 CPU minutes)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=cmd_reproduce)
@@ -47,7 +54,11 @@ def cmd_reproduce(args: argparse.Namespace) -> tuple[dict, str]:
     from eigengait.cli.demo import demo_text
     from eigengait.report import run_reproduce
 
-    summary = run_reproduce(args.seed, args.out, quick=args.quick, progress=not args.no_progress)
+    if args.full and args.quick:
+        raise UsageError("--full and --quick exclude each other")
+    summary = run_reproduce(
+        args.seed, args.out, quick=args.quick, progress=not args.no_progress, full=args.full
+    )
     text = demo_text(summary)
     if summary.get("note"):
         text = f"{summary['note']}\n{text}"

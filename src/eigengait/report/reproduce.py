@@ -18,25 +18,35 @@ from eigengait.studies.spec import StudyError
 
 
 def run_reproduce(
-    seed: str, out: str | Path, *, quick: bool = False, progress: bool = True
+    seed: str,
+    out: str | Path,
+    *,
+    quick: bool = False,
+    progress: bool = True,
+    full: bool = False,
 ) -> dict:
     """Run the reproductions of ``seed`` (``"all"``: every reproduction and the zoo
     simulations of ``eigengait demo``) into ``out``; returns the summary (also in
     ``out/summary.json``, with the page ``out/index.html``). A seed without
-    reproductions yet gives a page and a summary that say so."""
+    reproductions yet gives a page and a summary that say so. ``full``: the paper's size
+    where the demo runs a smaller one (the Oja reference at 8 jumps with its sweeps, about
+    15 CPU minutes)."""
     from eigengait.cli.demo import run_demo
     from eigengait.cli.demo_reproductions import seed_keys
 
     keys = seed_keys(seed)
     if seed == "all":
-        summary = run_demo(out, quick=quick, progress=progress, title="eigengait reproduce all")
+        summary = run_demo(
+            out, quick=quick, progress=progress, title="eigengait reproduce all", full=full
+        )
     else:
         summary = run_demo(
             out,
             models=[],
             progress=progress,
             reproductions=keys,
-            title=f"eigengait reproduce {seed}",
+            title=f"eigengait reproduce {seed}" + (" --full" if full else ""),
+            full=full,
             note=None if keys else f"The seed {seed!r} has no reproductions yet.",
         )
     summary["seed"] = seed
