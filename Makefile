@@ -34,7 +34,7 @@ bench: $(BIN)/eigengait
 	$(BIN)/python benchmarks/orbit_speed.py
 	$(BIN)/python benchmarks/manifold_speed.py
 	$(BIN)/python benchmarks/control_speed.py
-	$(BIN)/python benchmarks/ocp_scaling.py --steps 1 --warm
+	$(BIN)/python benchmarks/ocp_scaling.py --steps 1 --intervals 15,20,40 --warm
 	$(BIN)/python benchmarks/nmpc_speed.py
 	$(BIN)/python benchmarks/study_scaling.py
 
