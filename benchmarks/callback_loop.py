@@ -19,6 +19,7 @@ at once; with it both runs take the same events.
 from __future__ import annotations
 
 import time
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -51,7 +52,7 @@ class LoopResult:
         return sum(1 for n, _ in self.events if n == name)
 
 
-class CallbackLoop:
+class CallbackLoop(ABC):
     """A controlled hybrid plant simulated phase by phase with ``solve_ivp``.
 
     Subclasses implement :meth:`rhs` (the closed-loop right-hand side of a phase),
@@ -61,14 +62,17 @@ class CallbackLoop:
 
     method = "DOP853"
 
+    @abstractmethod
     def rhs(self, phase: str) -> Callable[[float, np.ndarray], np.ndarray]:
-        raise NotImplementedError
+        """The closed-loop right-hand side ``f(t, s)`` of ``phase``."""
 
+    @abstractmethod
     def guards(self, phase: str) -> Sequence[Guard]:
-        raise NotImplementedError
+        """The terminal events of ``phase``."""
 
+    @abstractmethod
     def jump(self, phase: str, name: str, t: float, s: np.ndarray) -> tuple[str | None, np.ndarray]:
-        raise NotImplementedError
+        """The next phase (``None``: the run ends) and state after event ``name``."""
 
     def run(
         self,
