@@ -55,6 +55,18 @@ def test_bouncing_ball_matches_closed_form_and_its_sensitivities(ball):
     np.testing.assert_allclose(traj.final_state, [v * s - g * s**2 / 2, v - g * s], rtol=1e-9)
 
 
+def test_states_after_an_event_are_the_post_reset_states(ball):
+    # each bounce reverses and scales the impact speed: zd_k = e^k sqrt(2 g z0) after it
+    z0, g, e = 1.3, 9.81, 0.7
+    traj = simulate(ball, {"z": z0}, params={"e": e}, t_final=2.0)
+    after = traj.states_after("bounce")
+    iz, izd = ball.state_names.index("z"), ball.state_names.index("zd")
+    speeds = math.sqrt(2 * g * z0) * e ** np.arange(1, len(traj.events) + 1)
+    np.testing.assert_allclose(after[:, izd], speeds, rtol=1e-8)
+    np.testing.assert_allclose(after[:, iz], 0.0, atol=1e-10)
+    assert traj.states_after("no_such_event").shape == (0, ball.nx)
+
+
 def test_erk_and_rosenbrock_agree(slip):
     init = {"y": 1.0, "vx": 5.0, "vy": -0.2}
     a = simulate(slip, init, until="apex", dense=False)

@@ -263,8 +263,8 @@ def _settle(system, section: str, guess: dict, params: dict, t_final: float, clo
             f"--settle: the {t_final:g}-s run from the guess has no {section!r} event "
             f"(events: {', '.join(sorted({e.name for e in traj.events})) or 'none'})"
         )
-    at = np.flatnonzero(np.abs(traj.t - hits[-1].time) <= 1e-12 * max(1.0, hits[-1].time))
-    state = dict(zip(system.state_names, map(float, traj.x[at[-1]]), strict=True))
+    last = traj.states_after(section)[-1]
+    state = dict(zip(system.state_names, map(float, last), strict=True))
     return state, hits[-1].target
 
 

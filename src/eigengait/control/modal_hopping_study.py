@@ -64,12 +64,7 @@ def hop_quadruped(
 
 def takeoff_states(traj: Trajectory) -> np.ndarray:
     """States just after every ``takeoff`` (rows)."""
-    rows = []
-    for ev in traj.events:
-        if ev.name == "takeoff":
-            idx = np.flatnonzero(np.abs(traj.t - ev.time) <= 1e-12 * max(1.0, ev.time))
-            rows.append(traj.x[idx[-1]])
-    return np.array(rows)
+    return traj.states_after("takeoff")
 
 
 def _last_period(traj: Trajectory) -> tuple[float, float]:

@@ -50,12 +50,7 @@ def hop(
 
 def takeoff_states(traj: Trajectory) -> np.ndarray:
     """States just after every ``liftoff`` (rows)."""
-    rows = []
-    for ev in traj.events:
-        if ev.name == "liftoff":
-            idx = np.flatnonzero(np.abs(traj.t - ev.time) <= 1e-12 * max(1.0, ev.time))
-            rows.append(traj.x[idx[-1]])
-    return np.array(rows)
+    return traj.states_after("liftoff")
 
 
 def takeoff_angles(traj: Trajectory) -> np.ndarray:

@@ -108,6 +108,15 @@ class Trajectory:
     def event_times(self, name: str | None = None) -> np.ndarray:
         return np.array([e.time for e in self.events if name is None or e.name == name])
 
+    def states_after(self, name: str) -> np.ndarray:
+        """The dense states just after every ``name`` event (rows, in event order): the
+        last sample at each event time, i.e. the post-reset state."""
+        rows = [
+            self.x[np.flatnonzero(np.abs(self.t - t) <= 1e-12 * max(1.0, t))[-1]]
+            for t in self.event_times(name)
+        ]
+        return np.array(rows).reshape(len(rows), self.x.shape[1])
+
     def as_dict(self) -> dict:
         """JSON-ready summary (no samples)."""
         out = {
