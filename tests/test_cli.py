@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 from eigengait import robots
-from eigengait.cli import demo_reproductions
 from eigengait.cli.common import parse_assignments
-from eigengait.cli.demo import demo_text, run_demo
 from eigengait.cli.main import main
 from eigengait.errors import ModelError
+from eigengait.papers import registry as demo_reproductions
+from eigengait.report.demo import demo_text, run_demo
 from eigengait.robots import bouncing_ball
 
 SLIP_APEX = ["simulate", "slip", "--init", "y=1,vx=5", "--until", "apex"]
@@ -374,7 +374,7 @@ def test_demo_quick_writes_index_figures_and_animations(capsys, tmp_path):
 
 
 def test_full_runs_a_reproduction_at_the_papers_size(capsys, tmp_path):
-    from eigengait.cli.demo_reproductions import REPRODUCTIONS, Reproduction, run_reproduction
+    from eigengait.papers.registry import REPRODUCTIONS, Reproduction, run_reproduction
 
     seen = []
 

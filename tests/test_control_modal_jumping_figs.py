@@ -8,13 +8,6 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from eigengait.control.modal_jumping_paper import (
-    PAPER_FIXED_POINTS,
-    check_reading,
-    relative_shift,
-    structure,
-    to_paper_coordinates,
-)
 from eigengait.control.modal_jumping_study import (
     ReturnMapRun,
     closed_loop_fixed_point,
@@ -25,6 +18,13 @@ from eigengait.control.modal_jumping_study import (
     takeoff_states,
 )
 from eigengait.errors import ModelError
+from eigengait.papers.modal_matching_fixed_point import (
+    PAPER_FIXED_POINTS,
+    check_reading,
+    relative_shift,
+    structure,
+    to_paper_coordinates,
+)
 from eigengait.robots import jumping_leg
 from eigengait.viz.modal_jumping_map_plots import (
     dominant_coordinate,

@@ -20,7 +20,7 @@ from eigengait.modes import (
     generalized_modes,
     mode_derivatives,
 )
-from eigengait.modes.reference import jumping_leg_stance_configuration
+from eigengait.papers.modes_reference import jumping_leg_stance_configuration
 from eigengait.robots import pantograph_leg as pantograph
 from eigengait.robots import two_segment_leg as two_seg
 

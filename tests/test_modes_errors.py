@@ -23,7 +23,7 @@ from eigengait.modes import (
     mode_derivatives,
     mode_field,
 )
-from eigengait.modes.reference import jumping_leg_stance_configuration
+from eigengait.papers.modes_reference import jumping_leg_stance_configuration
 from eigengait.robots import two_segment_leg as two_seg
 
 M = np.array([[2.0, 0.3], [0.3, 1.0]])

@@ -26,7 +26,7 @@ from eigengait.modes import (
     mode_field,
     select_mode,
 )
-from eigengait.modes.reference import jumping_leg_stance_configuration
+from eigengait.papers.modes_reference import jumping_leg_stance_configuration
 from eigengait.robots import two_segment_leg as two_seg
 
 RNG = 3

@@ -21,7 +21,7 @@ from eigengait.modes import (
     match_mode,
     simulate_deflection,
 )
-from eigengait.modes.reference import jumping_leg_stance_configuration
+from eigengait.papers.modes_reference import jumping_leg_stance_configuration
 from eigengait.robots import two_segment_leg as two_seg
 from eigengait.viz.modes_plots import plot_deflection
 from test_modes_linear import two_leg_trunk

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from eigengait.cli import main as cli_main
-from eigengait.modes import reference
+from eigengait.papers import modes_reference as reference
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "modes.md"
 

@@ -1,7 +1,7 @@
 """Issue 7, acceptance 2 at the paper's size (Stratmann et al. 2017, sections III-B and
 IV-B): the 8-jump constant-``alpha`` optimum on the reference mesh, its event-exact
 replay, the 18-value fixed-``alpha`` sweep and the ``alpha(t)`` variant, all from one
-:func:`eigengait.ocp.jumping_studies.oja_reference` run (about 15 CPU minutes: slow).
+:func:`eigengait.papers.oja_sweep.oja_reference` run (about 15 CPU minutes: slow).
 
 What is asserted is what the optimisation itself guarantees or the paper states
 qualitatively; the paper's heights (4.77 cm, 1.82-4.78 cm) depend on its CAD inertias
@@ -15,7 +15,7 @@ import pytest
 
 from eigengait.ocp import MultipleShooting
 from eigengait.ocp.jumping import REFERENCE_STEPS, THETA_MAX, reference_setup
-from eigengait.ocp.jumping_studies import oja_reference
+from eigengait.papers.oja_sweep import oja_reference
 
 pytestmark = pytest.mark.slow
 
@@ -35,8 +35,8 @@ def test_reproduction_rows_and_figures(ref, tmp_path_factory):
     """The Figs. 1-2 rows and figures of ``eigengait reproduce oja --full``
     from this run (printed with ``pytest -s``; the rows' comparisons with the paper are
     not asserted here)."""
-    from eigengait.cli.repro_ocp import _fig1_rows, _write_reference, oja_alpha_rows
     from eigengait.ocp.plots import plot_jumping
+    from eigengait.papers.oja import _fig1_rows, _write_reference, oja_alpha_rows
 
     out = tmp_path_factory.mktemp("oja_full")
     rows = _fig1_rows(ref["summary"], 8)

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from eigengait.cli import demo_reproductions as dr
 from eigengait.cli.main import main
+from eigengait.papers import registry as dr
 from eigengait.report import run_reproduce, write_report
 from eigengait.studies import run_study
 

@@ -20,6 +20,10 @@ class ModelError(ValueError):
     """A model, parameter set or initial state is malformed."""
 
 
+class ModelLoadError(RuntimeError):
+    """A zoo module failed to import or its ``build`` failed (exit code 4)."""
+
+
 class SimulationError(RuntimeError):
     """A simulation could not finish as asked.
 

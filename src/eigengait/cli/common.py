@@ -8,17 +8,14 @@ import math
 from collections.abc import Mapping, Sequence
 from types import ModuleType
 
-from eigengait.errors import ModelError, unknown_name
+from eigengait.errors import ModelError, ModelLoadError, unknown_name
+from eigengait.robots import load_module
 
 PROG = "eigengait"
 
 
 class UsageError(ModelError):
     """A malformed command line (reported like any bad input, exit code 2)."""
-
-
-class ModelLoadError(RuntimeError):
-    """A zoo module failed to import or its ``build`` failed (exit code 4)."""
 
 
 # -- parsing helpers ----------------------------------------------------------------------
@@ -74,21 +71,6 @@ def check_names(kind: str, flag: str, given: Mapping[str, float], valid: Sequenc
 
 
 # -- zoo access -----------------------------------------------------------------------------
-def load_module(name: str) -> ModuleType:
-    """The zoo module of ``name``: :class:`ModelError` if unknown, :class:`ModelLoadError`
-    if it fails to import."""
-    from eigengait import robots
-
-    if name not in robots.names():
-        raise unknown_name("model", name, robots.names())
-    try:
-        return robots.module(name)
-    except Exception as err:
-        raise ModelLoadError(
-            f"model {name!r} could not be imported: {type(err).__name__}: {err}"
-        ) from err
-
-
 def resolve_options(name: str, module: ModuleType, given: Mapping[str, str]) -> dict:
     """Match ``--option`` strings against the module's ``OPTIONS`` (allowed values)."""
     allowed = getattr(module, "OPTIONS", {}) or {}

@@ -52,7 +52,7 @@ EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_SIMULATION, EXIT_MODEL = 0, 1, 2, 3, 4
 
 
 def cmd_demo(args: argparse.Namespace) -> tuple[dict, str]:
-    from eigengait.cli.demo import demo_text, run_demo
+    from eigengait.report.demo import demo_text, run_demo
 
     models = [m.strip() for m in args.models.split(",") if m.strip()] if args.models else None
     summary = run_demo(args.out, quick=args.quick, models=models, progress=not args.no_progress)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 
 from eigengait.cli.common import UsageError
-from eigengait.cli.demo_reproductions import SEEDS
+from eigengait.papers.registry import SEEDS
 
 
 def register(subparsers) -> None:
@@ -51,8 +51,8 @@ def cmd_report(args: argparse.Namespace) -> tuple[dict, str]:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> tuple[dict, str]:
-    from eigengait.cli.demo import demo_text
     from eigengait.report import run_reproduce
+    from eigengait.report.demo import demo_text
 
     if args.full and args.quick:
         raise UsageError("--full and --quick exclude each other")

@@ -12,7 +12,7 @@ modal matching paper, Lakatos and Albu-Schaeffer RA-L 2016).
   :func:`simulate_deflection`;
 * modal dynamics matching of design parameters (Problem 1): :func:`match_design`,
   :func:`match_invariance`;
-* the reproduced numbers beside the published ones: :mod:`eigengait.modes.reference`.
+* the reproduced numbers beside the published ones: :mod:`eigengait.papers.modes_reference`.
 
 See ``docs/modes.md``.
 """

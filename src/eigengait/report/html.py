@@ -32,7 +32,7 @@ def page(title: str, body: str) -> str:
 
 def table(headers: Sequence[str], rows: Sequence[Sequence[Any]], *, classes=None) -> str:
     """An HTML table; cells are escaped (numbers formatted with :func:`format_value`)."""
-    from eigengait.cli.repro_rows import format_value
+    from eigengait.papers.ledger import format_value
 
     esc = html.escape
     head = "".join(f"<th>{esc(h)}</th>" for h in headers)
@@ -125,7 +125,7 @@ Data: <a href="summary.json">summary.json</a>.
 
 
 def _cell(value: Any, unit: str) -> str:
-    from eigengait.cli.demo_reproductions import format_value
+    from eigengait.papers.registry import format_value
 
     text = format_value(value)
     numeric = isinstance(value, int | float) and not isinstance(value, bool)
@@ -135,7 +135,7 @@ def _cell(value: Any, unit: str) -> str:
 def render_reproductions(records: Sequence[Mapping]) -> str:
     """The HTML section of the paper reproductions: one table (a header row per
     reproduction, then its rows or its error) and the figures of each."""
-    from eigengait.cli.demo_reproductions import format_tolerance, reproduction_ok
+    from eigengait.papers.registry import format_tolerance, reproduction_ok
 
     esc = html.escape
     body = []

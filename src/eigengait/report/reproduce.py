@@ -2,7 +2,7 @@
 of them, with the zoo gallery) and write the HTML page; render the report of a study
 file, a study result or a reproduction output directory.
 
-The reproductions are the entries of :data:`eigengait.cli.demo_reproductions.REPRODUCTIONS`
+The reproductions are the entries of :data:`eigengait.papers.registry.REPRODUCTIONS`
 with their ``seed``; a campaign among them (the SLIP stability map) runs as a study
 through :mod:`eigengait.studies`.
 """
@@ -31,8 +31,8 @@ def run_reproduce(
     reproductions yet gives a page and a summary that say so. ``full``: the paper's size
     where the demo runs a smaller one (the Oja reference at 8 jumps with its sweeps, about
     15 CPU minutes)."""
-    from eigengait.cli.demo import run_demo
-    from eigengait.cli.demo_reproductions import seed_keys
+    from eigengait.papers.registry import seed_keys
+    from eigengait.report.demo import run_demo
 
     keys = seed_keys(seed)
     if seed == "all":

@@ -89,7 +89,7 @@ def _metrics(dataset) -> list[str]:
 
 
 def _num(v) -> str:
-    from eigengait.cli.repro_rows import format_value
+    from eigengait.papers.ledger import format_value
 
     return format_value(float(v)) if np.ndim(v) == 0 else str(v)
 

@@ -12,7 +12,7 @@ modal_jumping` (for Figs. 8-9 see :mod:`eigengait.viz.modal_jumping_map_plots`).
   the last cycles overlaid, takeoff and touchdown marked.
 * :func:`plot_takeoff_angle` (Fig. 7): takeoff angle per jump and its desired value.
 
-Angles as in :mod:`eigengait.control.modal_jumping_paper`: the hip angle is the thigh
+Angles as in :mod:`eigengait.papers.modal_matching_fixed_point`: the hip angle is the thigh
 angle ``q1``, the knee angle ``q2 - q1``. Every function builds a headless Figure
 (:func:`eigengait.viz.plots.new_figure`), saves it when ``path`` is given, returns it.
 """

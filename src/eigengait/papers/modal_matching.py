@@ -1,10 +1,13 @@
-"""Demo reproductions of the modal controllers (issue 6, items 2 and 4):
+"""Demo reproductions of the modes layer: the eigenmodes paper's Fig. 4, the modes
+reference table and modal matching (see :mod:`eigengait.papers.registry`).
+
+Demo reproductions of the modal controllers (issue 6, items 2 and 4):
 
 * :func:`modal_jumping_repro`: modal matching jumping of the leg on a translating trunk
   (modal matching paper, section VI, Figs. 5-9): the takeoff angle converging to its
   target, the fixed point of the closed-loop return map at takeoff and its multipliers,
   nominal and with the controller's stiffness and trunk inertia off by +-10 %, and the
-  fixed point beside the captions' ``chi*`` (:mod:`eigengait.control.modal_jumping_paper`);
+  fixed point beside the captions' ``chi*`` (:mod:`eigengait.papers.modal_matching_fixed_point`);
 * :func:`modal_hopping_repro`: the planar quadruped with two modal legs hopping with
   radial energy injection and polar speed control, trunk pitch locked and free, and its
   efficiency ``eta`` (eigenmodes paper, section V-B, eq. 25).
@@ -15,14 +18,101 @@ structure, not the digits"), so the rows compare statements, not digits.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 
-from eigengait.cli.repro_rows import Figures, Rows, row
+from eigengait.papers.ledger import (
+    Figures,
+    Rows,
+    _ref_row,
+    row,
+)
+
+
+def modal_matching(out: Path, *, turn_deg: float = 20.0) -> tuple[Rows, Figures]:
+    """Modal matching paper, eq. 18 on the pinned two-segment leg (task coordinates of the
+    hip, no gravity): from ``q = (-0.6, 0.5)`` to a direction ``turn_deg`` off the mode at
+    the start; then the deflection test of Fig. 4a (the hip pushed along the desired
+    direction, springs at rest) at the matched and at the start configuration."""
+    from eigengait.modes import linear_modes, match_mode, simulate_deflection
+    from eigengait.papers.modes_reference import MATCHING, REFERENCE
+    from eigengait.robots import two_segment_leg
+    from eigengait.viz.modes_plots import plot_deflection, plot_matching_history
+
+    leg = two_segment_leg.build(gravity=False)
+    start = {"q1": -0.6, "q2": 0.5}
+    w0 = linear_modes(leg, start, task="hip", target=(0.0, -1.0)).mode()
+    a = math.radians(turn_deg)
+    target = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]]) @ w0
+    res = match_mode(leg, target, start, task="hip")
+    figs = ["matching-two-segment-history.png", "matching-two-segment-deflection.png"]
+    plot_matching_history(
+        res,
+        out / figs[0],
+        title=f"modal matching (eq. 18), two-segment leg, hip direction turned {turn_deg:g} deg:"
+        f" {res.status} in {res.iterations} iterations, residual {res.residual:.2g}",
+    )
+    dev = {}
+    runs = []
+    for name, cfg in (("matched", res.best), ("start", start)):
+        _, d = simulate_deflection(
+            leg,
+            cfg,
+            target,
+            speed=0.05,
+            t_final=0.05,
+            task="hip",
+            inputs={"theta1": cfg["q1"], "theta2": cfg["q2"]},
+            label=f"{name} configuration",
+        )
+        dev[name] = float(d.distance_q.max() / max(np.abs(d.amplitude).max(), 1e-300))
+        runs.append(d)
+    plot_deflection(
+        runs, out / figs[1], title="matching paper Fig. 4a: two-segment leg, hip deflection"
+    )
+    ang = math.degrees(float(res.angles[-1]))
+    rows = [
+        row(
+            "matching.two_segment_converged",
+            f"{res.status} in {res.iterations} iterations",
+            "converges to the desired direction (Newton on eq. 18)",
+            compare="check",
+            ok=res.status == "converged",
+            source=f"{MATCHING}, eqs. 14-18",
+            note=f"q = ({res.best['q1']:.4f}, {res.best['q2']:.4f}) rad",
+        ),
+        _ref_row(REFERENCE["matching.eq18_residual"], float(res.residual)),
+        row(
+            "matching.eq18_final_angle_to_target",
+            ang,
+            0.0,
+            tolerance=1e-8,
+            unit="deg",
+            source=f"{MATCHING}, eq. 18 (tolerance: the demo's)",
+        ),
+        row(
+            "matching.fig4a_deflection_deviation_matched",
+            100 * dev["matched"],
+            1.0,
+            compare="at_most",
+            unit="% of the amplitude",
+            source=f"{MATCHING}, Fig. 4a: the hip moves along the dashed line (bound: demo's)",
+        ),
+        row(
+            "matching.fig4a_deflection_deviation_start",
+            100 * dev["start"],
+            1000 * dev["matched"],
+            compare="at_least",
+            unit="% of the amplitude",
+            source=f"{MATCHING}, Fig. 4a: unmatched, off the line (>= 10 x matched)",
+        ),
+    ]
+    return rows, figs
+
 
 MATCHING_SOURCE = "Lakatos, Albu-Schaeffer, RA-L 2016, section VI"
-EIGENMODES_SOURCE = "Lakatos, Friedl, Albu-Schaeffer, RA-L 2017, section V-B"
 
 
 def modal_jumping_repro(
@@ -115,6 +205,8 @@ MODEL_ERRORS = (
     ("k +10 %, m_t -10 %", (1.1, 0.9)),
     ("k -10 %, m_t +10 %", (0.9, 1.1)),
 )
+
+
 # the perturbation of the initial conditions of Figs. 8-9 (the paper prints none)
 PERTURBATION = {"q1": 0.02, "q2": -0.02, "x_b1d": 0.02}
 
@@ -123,7 +215,7 @@ def _paper_fixed_point_rows(runs: dict, system) -> Rows:
     """Rows comparing our takeoff fixed points with the captions' ``chi*`` (Figs. 8-9):
     the reading of the eight entries, and the structure that does not depend on the
     parameters the paper does not print."""
-    from eigengait.control.modal_jumping_paper import (
+    from eigengait.papers.modal_matching_fixed_point import (
         PAPER_FIXED_POINTS,
         check_reading,
         relative_shift,
@@ -197,78 +289,3 @@ def _paper_fixed_point_rows(runs: dict, system) -> Rows:
         )
     )
     return rows
-
-
-def modal_hopping_repro(
-    out: Path, *, t_final: float = 6.0, t_pitch: float = 6.0
-) -> tuple[Rows, Figures]:
-    """The modal quadruped hopping from a drop, with the trunk pitch locked (``t_final``
-    seconds) and free (``t_pitch`` seconds, with the pitch terms of the controller):
-    ``eta`` of eq. 25 per hop (Fig. 6), the forward speed reached by the polar law and, with
-    the pitching trunk, the largest pitch over the last period."""
-    from eigengait.control.modal_hopping import GAINS
-    from eigengait.control.modal_hopping_study import (
-        efficiency,
-        hop_quadruped,
-        pitch_amplitude,
-        takeoff_states,
-    )
-    from eigengait.sim import SimOptions
-    from eigengait.viz.modal_hopping_plots import plot_hopping_efficiency
-    from eigengait.viz.plots import DPI
-
-    v_des = GAINS["v_des"][0]
-    source = (
-        f"{EIGENMODES_SOURCE}, eq. 25 and Fig. 6 (experiment: max 1.69; a simulation need "
-        "only show eta > 1)"
-    )
-    rows, figs = [], []
-    dense = SimOptions(rtol=1e-9, atol=1e-9, max_events=5000, dense_dt=1e-3)  # for max |phi|
-    for pitch, t_end, label in ((False, t_final, ""), (True, t_pitch, ".pitch_free")):
-        traj = hop_quadruped(t_end, pitch=pitch, options=dense if pitch else None)
-        x = takeoff_states(traj)
-        names = traj.system.state_names
-        wj, wm = x[:, names.index("W_joint")], x[:, names.index("W_motor")]
-        figs.append(f"quadruped{'-pitch' if pitch else ''}-eta.png")
-        fig = plot_hopping_efficiency(traj, np.diff(wj) / np.diff(wm))
-        if pitch:  # the trunk pitch beside height and speed
-            fig.axes[1].plot(traj.t, traj.output("pitch") / 10, label="pitch / 10 [rad]")
-            fig.axes[1].legend(fontsize=7)
-        Path(out).mkdir(parents=True, exist_ok=True)
-        fig.savefig(Path(out) / figs[-1], dpi=DPI)
-        trunk = "pitching trunk (k_phi, d_phi, c_world)" if pitch else "trunk pitch locked"
-        rows += [
-            row(
-                f"modal_hopping{label}.eta (last period)",
-                efficiency(traj),
-                1.0,
-                compare="at_least",
-                source=source,
-                note=f"{len(x)} hops; {trunk}",
-            ),
-            row(
-                f"modal_hopping{label}.forward_speed (last takeoff)",
-                float(x[-1, names.index("xd")]),
-                v_des,
-                tolerance=5e-3,
-                unit="m/s",
-                source=f"{EIGENMODES_SOURCE} (low-gain polar speed law; target is our setting)",
-                note=trunk,
-            ),
-        ]
-        if pitch:
-            largest = float(np.abs(traj.output("pitch")).max())
-            rows.append(
-                row(
-                    "modal_hopping.pitch_free.max_abs_pitch (last period)",
-                    pitch_amplitude(traj),
-                    "bounded (no tip-over)",
-                    compare="check",
-                    ok=largest < np.pi / 4,
-                    unit="rad",
-                    source=f"{EIGENMODES_SOURCE} (the robot hops; no pitch control or "
-                    "pitch number printed)",
-                    note=f"largest |phi| of the run {largest:.3g} rad (< pi/4 passes)",
-                )
-            )
-    return rows, figs

@@ -8,7 +8,7 @@ scenario, status, events, final time, energy drift, checks) and ``summary.json``
 same table as data. A model whose module fails to import, or a run that fails, is listed
 with its reason and the demo goes on.
 
-Then the reproductions of :mod:`eigengait.cli.demo_reproductions` run (``--quick``: only
+Then the reproductions of :mod:`eigengait.papers.registry` run (``--quick``: only
 the cheap eigenmodes Fig. 4; ``--models``: those whose models were all asked for): their
 figures and a paper-vs-eigengait table (quantity, eigengait value, published value,
 tolerance, pass) go into ``index.html`` and ``summary.json`` (``reproductions``). A
@@ -45,7 +45,8 @@ def demo_plan(
     """The runs ``(model, scenario, spec)`` and the skipped models ``{"model", "reason"}``
     (unknown names, modules that fail to import, modules without ``SCENARIOS``)."""
     from eigengait import robots
-    from eigengait.cli.common import ModelLoadError, load_module
+    from eigengait.errors import ModelLoadError
+    from eigengait.robots import load_module
 
     zoo = robots.names()
     if models is None:
@@ -86,9 +87,9 @@ def run_demo(
     """Run the demo into the directory ``out``; returns the summary (also written to
     ``out/summary.json``, with ``out/index.html``). ``reproductions``: keys of the
     reproductions to run (``[]``: none; default: see
-    :func:`~eigengait.cli.demo_reproductions.reproduction_plan`); ``full``: run them at
+    :func:`~eigengait.papers.registry.reproduction_plan`); ``full``: run them at
     the paper's size where the demo runs a smaller one."""
-    from eigengait.cli.demo_reproductions import (
+    from eigengait.papers.registry import (
         reproduction_ok,
         reproduction_plan,
         run_reproduction,
@@ -138,7 +139,7 @@ def run_demo(
 
 def _system(name: str, options: Mapping, cache: dict):
     from eigengait import robots
-    from eigengait.cli.common import ModelLoadError
+    from eigengait.errors import ModelLoadError
 
     key = (name, tuple(sorted(options.items())))
     if key not in cache:
@@ -155,7 +156,7 @@ def _system(name: str, options: Mapping, cache: dict):
 
 def _run_one(out: Path, name: str, scen: str, spec: dict, cache: dict, frames: int) -> dict:
     """One scenario: simulate, check, plot and animate; never raises."""
-    from eigengait.cli.common import load_module
+    from eigengait.robots import load_module
     from eigengait.sim import SimOptions, simulate
     from eigengait.viz import animate_trajectory, plot_trajectory
     from eigengait.viz.plots import energy_samples

@@ -11,7 +11,7 @@ regression check, not a published number). :func:`run_reproduction` never raises
 failing reproduction is recorded with its error and the demo goes on.
 
 * ``eigenmodes_fig4``: eigenmodes paper Fig. 4, the pantograph leg on its radial mode;
-* ``modes_reference``: the modes layer's reference table (:mod:`eigengait.modes.reference`)
+* ``modes_reference``: the modes layer's reference table (:mod:`eigengait.papers.modes_reference`)
   with the matched two-segment leg's mode field (eq. 12);
 * ``modal_matching``: modal matching (eq. 18) of the two-segment leg and the deflection
   test of the matching paper's Fig. 4a;
@@ -36,7 +36,7 @@ failing reproduction is recorded with its error and the demo goes on.
 * ``oja_jumping``: the jumping-leg optimal reference of Stratmann et al. 2017, Fig. 1
   (demo size: 1 jump). The paper's size, Figs. 1-2 (8 jumps, the 18-value fixed-alpha
   sweep, alpha(t), the event-exact replay; about 15 CPU minutes), is not part of the demo:
-  ``eigengait reproduce oja --full --out OUT`` (:data:`eigengait.cli.repro_ocp.OJA_FULL`).
+  ``eigengait reproduce oja --full --out OUT`` (:data:`eigengait.papers.oja.OJA_FULL`).
 """
 
 from __future__ import annotations
@@ -48,21 +48,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from eigengait.cli.repro_control import oja_bang_bang
-from eigengait.cli.repro_control_eigenmanifold import eigenmanifold_trotting
-from eigengait.cli.repro_control_modal import modal_hopping_repro, modal_jumping_repro
-from eigengait.cli.repro_flipflop import flipflop_stability
-from eigengait.cli.repro_manifolds import TROT_SOURCE, duffing_backbone, pslip_swing_manifold
-from eigengait.cli.repro_modes import eigenmodes_fig4, modal_matching, modes_reference
-from eigengait.cli.repro_ocp import OJA_FULL, ocp_periodic_slip, ocp_tutorial, oja_jumping
-from eigengait.cli.repro_ocp_realtime import compass_stability, nmpc_rti
-from eigengait.cli.repro_orbits import (
-    compass_gait,
-    compass_gait_basin,
-    slip_family,
-    slip_stability_map,
-)
-from eigengait.cli.repro_rows import (  # noqa: F401 - re-exported for the demo page
+from eigengait.papers.book.compass_gait import compass_gait, compass_gait_basin
+from eigengait.papers.book.flipflop import flipflop_stability
+from eigengait.papers.book.multiple_shooting import nmpc_rti, ocp_tutorial
+from eigengait.papers.book.slip_running import slip_family, slip_stability_map
+from eigengait.papers.book.stability_optimisation import compass_stability, ocp_periodic_slip
+from eigengait.papers.eigenmodes import eigenmodes_fig4, modal_hopping_repro, modes_reference
+from eigengait.papers.ledger import (  # noqa: F401 - re-exported for the demo page
     COMPASS_SOURCE,
     SLIP_SOURCE,
     Figures,
@@ -70,6 +62,15 @@ from eigengait.cli.repro_rows import (  # noqa: F401 - re-exported for the demo 
     format_tolerance,
     format_value,
     row,
+    tally,
+)
+from eigengait.papers.modal_matching import modal_jumping_repro, modal_matching
+from eigengait.papers.oja import OJA_FULL, oja_bang_bang, oja_jumping
+from eigengait.papers.quadruped import (
+    TROT_SOURCE,
+    duffing_backbone,
+    eigenmanifold_trotting,
+    pslip_swing_manifold,
 )
 
 #: The seed documents whose reproductions ``eigengait reproduce SEED`` runs.
@@ -117,7 +118,7 @@ REPRODUCTIONS: tuple[Reproduction, ...] = (
     ),
     Reproduction(
         "modes_reference",
-        "Modes reference table (eigengait.modes.reference) and eq. 12 mode field",
+        "Modes reference table (eigengait.papers.modes_reference) and eq. 12 mode field",
         "Lakatos et al. RA-L 2017, Lakatos and Albu-Schaeffer RA-L 2016",
         ("two_segment_leg", "pantograph_leg", "jumping_leg", "pslip_quadruped"),
         modes_reference,
@@ -305,6 +306,7 @@ def run_reproduction(
     out.mkdir(parents=True, exist_ok=True)
     record: dict[str, Any] = {
         "key": repro.key,
+        "seed": repro.seed,
         "title": repro.title,
         "paper": repro.paper,
         "rows": [],
@@ -330,10 +332,12 @@ def run_reproduction(
         )
     record["passed"] = sum(bool(r["ok"]) for r in record["rows"])
     record["total"] = len(record["rows"])
+    record["tally"] = tally(record["rows"])
     record["wall_time"] = time.perf_counter() - t0
     return record
 
 
 def reproduction_ok(record: Mapping) -> bool:
-    """No error and every row holds."""
+    """The reproduction ran without error and every row it computed holds (a ``differs``
+    row is a finding shown in the ledger, but not ok)."""
     return record["error"] is None and record["passed"] == record["total"]

@@ -15,9 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from eigengait.cli.repro_rows import Figures, Rows, row
+from eigengait.papers.ledger import Figures, Rows, row
 
 B5 = "Mombaur, Fast Motions 2006 (spec B5)"
+
+
 M3 = "Mombaur, Fast Motions 2006 (spec M3)"
 
 
