@@ -356,11 +356,12 @@ def test_demo_quick_writes_index_figures_and_animations(capsys, tmp_path):
         assert r["error"] is None and r["checks"] == [], r
         assert (tmp_path / r["png"]).stat().st_size > 1000
         assert (tmp_path / r["gif"]).stat().st_size > 1000
-    page = (tmp_path / "index.html").read_text()
-    runs_part, repro_part = page.split('<h2 id="reproductions">')
-    assert runs_part.count("<tr class=") == len(doc["runs"])
+    gallery = (tmp_path / "gallery.html").read_text()
+    assert gallery.count("<tr class=") == len(doc["runs"])
     for r in doc["runs"]:
-        assert f"src='{r['png']}'" in page and f"src='{r['gif']}'" in page
+        assert f"src='{r['png']}'" in gallery and f"src='{r['gif']}'" in gallery
+    assert "href='gallery.html'" in (tmp_path / "index.html").read_text()
+    repro_part = (tmp_path / "paper-eigenmodes.html").read_text()
     slip = next(r for r in doc["runs"] if r["model"] == "slip")
     assert slip["energy_drift"] < 1e-8 and slip["events"] >= 3
     # --quick runs the one cheap reproduction: eigenmodes Fig. 4
@@ -370,7 +371,7 @@ def test_demo_quick_writes_index_figures_and_animations(capsys, tmp_path):
     assert rec["total"] >= 4 and rec["passed"] == rec["total"]
     assert (tmp_path / "eigenmodes-fig4.png").stat().st_size > 10_000
     assert "src='eigenmodes-fig4.png'" in repro_part
-    assert repro_part.count("<td>pass</td>") == rec["total"]
+    assert repro_part.count("<td class='reproduced'>") == rec["total"]
 
 
 def test_full_runs_a_reproduction_at_the_papers_size(capsys, tmp_path):
@@ -419,7 +420,7 @@ def test_demo_skips_broken_models(capsys, tmp_path, fake_models):
     assert "unknown model" in skipped["nope"]
     assert [r["model"] for r in doc["runs"]] == ["bouncing_ball"]
     assert doc["reproductions"] == []  # none needs only the models asked for
-    assert "broken_robot" in (tmp_path / "index.html").read_text()
+    assert "broken_robot" in (tmp_path / "gallery.html").read_text()
 
 
 # the reproductions, each run directly with small sizes where it has a grid
@@ -429,24 +430,48 @@ TINY = {
 }
 
 
-@pytest.mark.parametrize("key", [r.key for r in demo_reproductions.REPRODUCTIONS])
+# reproductions that take more than about 10 s at demo size: their ledger checks run in
+# `make test-slow` (and every one runs in `make demo`)
+LONG = {
+    "flipflop_stability",
+    "oja_bang_bang",
+    "oja_jumping",
+    "modal_hopping",
+    "modal_jumping",
+    "eigenmanifold_trotting",
+    "slip_stability_map",
+}
+
+
+@pytest.mark.parametrize(
+    "key",
+    [
+        pytest.param(r.key, marks=pytest.mark.slow) if r.key in LONG else r.key
+        for r in demo_reproductions.REPRODUCTIONS
+    ],
+)
 def test_demo_reproduction_rows_and_figures(tmp_path, key):
-    """Every reproduction computes rows that hold (a value, a published value or
-    statement, a pass flag) and writes its figures."""
+    """Every reproduction runs without error and writes ledger rows that say what they are
+    (a kind, a verdict, a cause for each ``differs``, the command of each ``not run``, no
+    published value in a regression row) and its figures."""
+    from eigengait.papers.ledger import KINDS, VERDICTS
+
     repro = {r.key: r for r in demo_reproductions.REPRODUCTIONS}[key]
     rec = demo_reproductions.run_reproduction(tmp_path, repro, **TINY.get(key, {}))
     assert rec["error"] is None, rec["error"]
-    assert rec["total"] >= 2 and rec["passed"] == rec["total"], [
-        (r["quantity"], r["ours"]) for r in rec["rows"] if not r["ok"]
-    ]
+    assert rec["total"] >= 2
     for r in rec["rows"]:
-        assert r["ours"] is not None and r["published"] is not None and r["source"], r
-        if r["compare"] != "check":
-            assert np.isfinite(r["ours"]), r
+        assert r["verdict"] in VERDICTS and r["source"], r
+        assert r["ok"] == (r["verdict"] != "differs"), r
+        if r["kind"] in KINDS:  # classified rows (the ledger test asks that all are)
+            assert (r["published"] is None) == (r["kind"] == "regression"), r
+        if r["verdict"] == "not run":
+            assert r["command"].startswith("eigengait "), r
+        elif r["compare"] != "check":
+            assert r["ours"] is not None and np.isfinite(r["ours"]), r
     assert rec["figures"]
     for f in rec["figures"]:
         assert f.endswith(".png") and (tmp_path / f).stat().st_size > 10_000
-    assert demo_reproductions.reproduction_ok(rec)
 
 
 def test_demo_reproduction_values(tmp_path):
@@ -492,11 +517,16 @@ def test_demo_reports_a_failing_reproduction_and_goes_on(tmp_path, monkeypatch):
     boom, nan = summary["reproductions"]
     assert boom["error"].startswith("RuntimeError: no gait here") and boom["rows"] == []
     assert [r["ok"] for r in nan["rows"]] == [False, True] and "missing.png" in nan["error"]
-    page = (tmp_path / "index.html").read_text()
-    assert "error: RuntimeError: no gait here" in page and "<td>FAIL</td>" in page
+    page = (tmp_path / "paper-unassigned.html").read_text()
+    assert "error: RuntimeError: no gait here" in page and "<td class='differs'>" in page
+    assert "id='repro-boom'" in page and "paper-unassigned.html#repro-nan" in (
+        tmp_path / "index.html"
+    ).read_text()
     doc = json.loads((tmp_path / "summary.json").read_text())  # strict JSON: NaN -> null
     assert doc["reproductions"][1]["rows"][0]["ours"] is None
-    assert "boom: 0/0 rows pass" in demo_text(summary)
+    text = demo_text(summary)
+    assert "boom: no rows" in text and "error: RuntimeError: no gait here" in text
+    assert "differs x: ours nan, published 0.0" in text
     with pytest.raises(ValueError, match="unknown reproduction"):
         run_demo(tmp_path, progress=False, reproductions=["nope"])
 

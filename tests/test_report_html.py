@@ -67,12 +67,26 @@ def tiny_reproduction(out: Path):
         dr.row(
             "apex energy",
             e,
-            80 * 9.81 + 0.5 * 80 * 25,
+            "E = m g y + m v^2 / 2",
+            kind="published-formula",
+            claim="the energy of the apex is m g y + m v^2 / 2",
+            place="eq. 1",
+            target=80 * 9.81 + 0.5 * 80 * 25,
             tolerance=1e-9,
             unit="J",
-            source="m g y + m v^2 / 2",
+            source="closed form",
         ),
-        dr.row("apex energy (wrong on purpose)", e, 0.0, tolerance=1.0, unit="J", source="test"),
+        dr.row(
+            "apex energy (wrong on purpose)",
+            e,
+            None,
+            kind="regression",
+            target=0.0,
+            tolerance=1.0,
+            unit="J",
+            source="test",
+            cause="a wrong earlier value, on purpose",
+        ),
     ]
     return rows, ["tiny.png"]
 
@@ -85,7 +99,7 @@ def pages(tmp_path, monkeypatch):
     fake = (dr.Reproduction("tiny", "Tiny", "nobody", ("slip",), tiny_reproduction, seed="book"),)
     monkeypatch.setattr(dr, "REPRODUCTIONS", fake)
     summary = run_reproduce("book", tmp_path / "repro", progress=False)
-    return Path(report["page"]), tmp_path / "repro" / "index.html", summary
+    return Path(report["page"]), tmp_path / "repro" / "paper-book.html", summary
 
 
 def test_study_report_page_and_reproduction_page(pages):
@@ -101,14 +115,24 @@ def test_study_report_page_and_reproduction_page(pages):
         assert (study_page.parent / name).stat().st_size > 5000
         assert f"src='{name}'" in html
     (rec,) = summary["reproductions"]
-    assert rec["passed"] == 1 and rec["total"] == 2  # one row fails, and says so
+    assert rec["passed"] == 1 and rec["total"] == 2  # one row differs, and says so
+    assert summary["ledger"]["documents"]["book"]["verdict"] == {
+        "reproduced": 1,
+        "differs": 1,
+        "not run": 0,
+    }
+    assert summary["ledger"]["total"]["kind"]["regression"] == 1
     page = repro_page.read_text()
-    assert page.count("<td>pass</td>") == 1 and page.count("<td>FAIL</td>") == 1
+    assert page.count("<td class='reproduced'>") == 1 and page.count("<td class='differs'>") == 1
+    assert "a wrong earlier value, on purpose" in page and "(eq. 1)" in page
     assert "± 1e-09" in page and summary["seed"] == "book"
+    index = (repro_page.parent / "index.html").read_text()
+    assert "paper-book.html#repro-tiny" in index and "id='verdicts'" in index
 
 
 def test_report_renders_in_headless_chromium(pages):
-    """Acceptance 4: every figure loaded (naturalWidth > 0) and the tables present."""
+    """Every figure loaded (naturalWidth > 0) and the tables present; on the overview the
+    ledger's counts appear and every link leads to a page and anchor that exist."""
     if not Path(BROWSER).is_file():
         pytest.skip(f"no browser at {BROWSER} (scripts/ensure-browser.sh could not install one)")
     sync_api = pytest.importorskip("playwright.sync_api", reason="playwright not installed")
@@ -127,6 +151,23 @@ def test_report_renders_in_headless_chromium(pages):
                 assert page.locator("table").count() >= tables
                 assert page.locator("table tbody tr").count() >= 2
                 page.close()
+            page = browser.new_page()
+            page.goto((repro_page.parent / "index.html").as_uri())
+            cells = page.eval_on_selector_all(
+                "#verdicts tbody tr:first-child td", "tds => tds.map(t => t.textContent)"
+            )
+            assert cells == ["book", "1", "0", "2", "1", "1", "0"], cells
+            links = page.eval_on_selector_all("nav a", "as => as.map(a => a.href)")
+            assert any(link.endswith("paper-book.html#repro-tiny") for link in links), links
+            for link in links:
+                target = browser.new_page()
+                target.goto(link)
+                anchor = link.split("#", 1)[1] if "#" in link else None
+                assert target.title(), link
+                if anchor:
+                    assert target.locator(f"[id='{anchor}']").count() == 1, link
+                target.close()
+            page.close()
         finally:
             browser.close()
 

@@ -8,8 +8,12 @@ import math
 from collections.abc import Mapping, Sequence
 from types import ModuleType
 
-from eigengait.errors import ModelError, ModelLoadError, unknown_name
-from eigengait.robots import load_module
+from eigengait.errors import ModelError, ModelLoadError, unknown_name  # noqa: F401 - shared
+from eigengait.robots.loading import (  # noqa: F401 - shared by the commands
+    build_model,
+    load_module,
+    resolve_options,
+)
 
 PROG = "eigengait"
 
@@ -71,45 +75,6 @@ def check_names(kind: str, flag: str, given: Mapping[str, float], valid: Sequenc
 
 
 # -- zoo access -----------------------------------------------------------------------------
-def resolve_options(name: str, module: ModuleType, given: Mapping[str, str]) -> dict:
-    """Match ``--option`` strings against the module's ``OPTIONS`` (allowed values)."""
-    allowed = getattr(module, "OPTIONS", {}) or {}
-    out = {}
-    for key, text in given.items():
-        if not allowed:
-            raise ModelError(f"--option: model {name!r} has no build options (got {key!r})")
-        if key not in allowed:
-            raise ModelError(f"--option: {unknown_name('option', key, allowed)} (model {name!r})")
-        choices = allowed[key]
-        if isinstance(choices, list | tuple | set | frozenset):
-            match = [c for c in choices if str(c).lower() == text.lower()]
-            if not match:
-                raise ModelError(
-                    f"--option: {key}={text!r} is not allowed for model {name!r}; "
-                    f"choices: {', '.join(map(str, choices))}"
-                )
-            out[key] = match[0]
-        else:
-            out[key] = text
-    return out
-
-
-def build_model(name: str, options: Mapping[str, str] | None = None):
-    """Import and build the zoo model ``name`` with ``--option`` strings; returns
-    ``(system, module, resolved_options)``."""
-    module = load_module(name)
-    opts = resolve_options(name, module, options or {})
-    try:
-        system = module.build(**opts)
-    except ModelError:
-        raise
-    except Exception as err:
-        raise ModelLoadError(
-            f"model {name!r} failed to build with options {opts}: {type(err).__name__}: {err}"
-        ) from err
-    return system, module, opts
-
-
 def add_model_arguments(p, *, option_help: str = "build option of the model (repeatable)") -> None:
     """The arguments every per-model command shares: the zoo name, ``--json``,
     ``--option KEY=VALUE`` and ``--set P=V,...``."""

@@ -76,6 +76,20 @@ from eigengait.papers.quadruped import (
 #: The seed documents whose reproductions ``eigengait reproduce SEED`` runs.
 SEEDS = ("eigenmodes", "modal-matching", "oja", "quadruped", "book")
 UNASSIGNED = "unassigned"
+#: The documents of :data:`SEEDS`, cited.
+DOCUMENTS = {
+    "eigenmodes": "Lakatos, Friedl, Albu-Schaeffer: Eigenmodes of nonlinear dynamics: "
+    "definition, existence, and embodiment into legged robots with elastic elements "
+    "(RA-L 2017)",
+    "modal-matching": "Lakatos, Albu-Schaeffer: Modal matching: an approach to natural "
+    "compliant jumping control (RA-L 2016)",
+    "oja": "Stratmann, Lakatos, Oezparpucu, Albu-Schaeffer: modal bang-bang control with "
+    "Oja's rule on a compliant jumping leg (RA-L 2017)",
+    "quadruped": "Calzolari et al.: trotting and pronking of an elastic quadruped through "
+    "eigenmanifolds (RA-L 2023)",
+    "book": "Diehl, Mombaur (eds.): Fast Motions in Biomechanics and Robotics: Optimization "
+    "and Feedback Control (LNCIS 340, Springer 2006)",
+}
 
 
 @dataclass(frozen=True)
@@ -335,6 +349,33 @@ def run_reproduction(
     record["tally"] = tally(record["rows"])
     record["wall_time"] = time.perf_counter() - t0
     return record
+
+
+def ledger_summary(records: Sequence[Mapping]) -> dict:
+    """The ledger's counts: per document (``documents[seed]``) and in ``total``, the number
+    of reproductions, of those that failed with an error, of rows, and the rows by
+    ``kind`` and by ``verdict`` (every kind and verdict listed, zeros included)."""
+    from eigengait.papers.ledger import KINDS, UNCLASSIFIED, VERDICTS
+
+    def counts(recs: Sequence[Mapping]) -> dict:
+        rows = [r for rec in recs for r in rec["rows"]]
+        t = tally(rows)
+        kinds = {k: t["kind"].get(k, 0) for k in KINDS}
+        if t["kind"].get(UNCLASSIFIED):
+            kinds[UNCLASSIFIED] = t["kind"][UNCLASSIFIED]
+        return {
+            "reproductions": len(recs),
+            "errors": sum(rec["error"] is not None for rec in recs),
+            "rows": len(rows),
+            "kind": kinds,
+            "verdict": {v: t["verdict"].get(v, 0) for v in VERDICTS},
+        }
+
+    seeds = [s for s in (*SEEDS, UNASSIGNED) if any(r.get("seed") == s for r in records)]
+    return {
+        "documents": {s: counts([r for r in records if r.get("seed") == s]) for s in seeds},
+        "total": counts(list(records)),
+    }
 
 
 def reproduction_ok(record: Mapping) -> bool:

@@ -28,11 +28,8 @@ from tqdm import tqdm
 
 from eigengait import __version__
 from eigengait.errors import SimulationError
-from eigengait.report.html import (  # noqa: F401 - the page writer lives in report/
-    _fmt,
-    render_index,
-    render_reproductions,
-)
+from eigengait.report.html import _fmt
+from eigengait.report.ledger_pages import write_pages
 
 FLAGSHIP = ("slip", "compass_gait", "bouncing_ball")  # shown first, and the --quick set
 MAX_FRAMES, QUICK_FRAMES = 120, 30
@@ -46,7 +43,7 @@ def demo_plan(
     (unknown names, modules that fail to import, modules without ``SCENARIOS``)."""
     from eigengait import robots
     from eigengait.errors import ModelLoadError
-    from eigengait.robots import load_module
+    from eigengait.robots.loading import load_module
 
     zoo = robots.names()
     if models is None:
@@ -90,6 +87,7 @@ def run_demo(
     :func:`~eigengait.papers.registry.reproduction_plan`); ``full``: run them at
     the paper's size where the demo runs a smaller one."""
     from eigengait.papers.registry import (
+        ledger_summary,
         reproduction_ok,
         reproduction_plan,
         run_reproduction,
@@ -126,6 +124,7 @@ def run_demo(
         "reproductions": repros,
         "reproductions_ok": sum(reproduction_ok(r) for r in repros),
         "reproductions_failed": sum(not reproduction_ok(r) for r in repros),
+        "ledger": ledger_summary(repros),
         "wall_time": time.perf_counter() - start,
         "title": title,
         "note": note,
@@ -133,7 +132,7 @@ def run_demo(
     from eigengait.serialize import jsonable
 
     (out / "summary.json").write_text(json.dumps(jsonable(summary), indent=1, allow_nan=False))
-    (out / "index.html").write_text(render_index(summary))
+    write_pages(summary, out)
     return summary
 
 
@@ -156,7 +155,7 @@ def _system(name: str, options: Mapping, cache: dict):
 
 def _run_one(out: Path, name: str, scen: str, spec: dict, cache: dict, frames: int) -> dict:
     """One scenario: simulate, check, plot and animate; never raises."""
-    from eigengait.robots import load_module
+    from eigengait.robots.loading import load_module
     from eigengait.sim import SimOptions, simulate
     from eigengait.viz import animate_trajectory, plot_trajectory
     from eigengait.viz.plots import energy_samples
@@ -254,16 +253,27 @@ def demo_text(summary: Mapping) -> str:
     lines += [f"  skipped {s['model']}: {s['reason']}" for s in summary["skipped"]]
     repros = summary.get("reproductions", [])
     if repros:
+        total = summary.get("ledger", {}).get("total") or {}
+        verdicts = ", ".join(f"{n} {v}" for v, n in total.get("verdict", {}).items())
         lines.append(
-            f"reproductions: {summary['reproductions_ok']} hold, "
-            f"{summary['reproductions_failed']} failed"
+            f"reproductions: {len(repros)} ran, "
+            f"{sum(r['error'] is not None for r in repros)} failed with an error; "
+            f"{total.get('rows', 0)} ledger rows: {verdicts}"
         )
     for rec in repros:
+        c = rec.get("tally", {}).get("verdict", {})
         lines.append(
-            f"  {rec['key']}: {rec['passed']}/{rec['total']} rows pass "
-            f"({_fmt(rec['wall_time'], '.1f')} s)"
+            f"  {rec['key']}: "
+            + (", ".join(f"{n} {v}" for v, n in c.items()) or "no rows")
+            + f" ({_fmt(rec['wall_time'], '.1f')} s)"
             + (f" - error: {rec['error']}" if rec["error"] else "")
         )
-        lines += [f"    FAIL {r['quantity']}: {r['ours']}" for r in rec["rows"] if not r["ok"]]
+        for r in rec["rows"]:
+            if r.get("verdict", "differs" if not r["ok"] else "") == "differs":
+                cause = f" ({r['cause']})" if r.get("cause") else ""
+                lines.append(
+                    f"    differs {r['quantity']}: ours {r['ours']}, published "
+                    f"{r['published']}{cause}"
+                )
     lines.append(f"wrote {Path(summary['out']) / 'index.html'}")
     return "\n".join(lines)

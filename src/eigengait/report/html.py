@@ -1,6 +1,6 @@
-"""The static HTML pages of eigengait: the demo / reproduction page (zoo runs and the
-paper-vs-eigengait tables) and the building blocks the study reports use (one style
-sheet, tables, figures). Pages link their figures relatively, so a result directory can
+"""The static HTML building blocks of eigengait (one style sheet, tables, figures) that the
+reproduction pages (:mod:`eigengait.report.ledger_pages`) and the study reports use, and
+the zoo gallery page of the demo. Pages link their figures relatively, so a result directory can
 be copied or served as it is."""
 
 from __future__ import annotations
@@ -61,8 +61,9 @@ _RUNS_HEAD = """<table><thead><tr><th>model</th><th>scenario</th><th>status</th>
 <tbody>"""
 
 
-def render_index(summary: Mapping) -> str:
-    """The static HTML page of a demo summary (figures and animations are relative links)."""
+def render_gallery(summary: Mapping) -> str:
+    """The zoo gallery page of a demo summary: every run's table row, its figure and
+    animation (relative links), and the skipped models."""
     esc = html.escape
     rows = []
     for r in summary["runs"]:
@@ -97,85 +98,27 @@ def render_index(summary: Mapping) -> str:
     skipped = "".join(
         f"<li><b>{esc(s['model'])}</b>: {esc(s['reason'])}</li>" for s in summary["skipped"]
     )
-    repros = summary.get("reproductions", [])
-    repro_html = render_reproductions(repros) if repros else ""
-    repro_count = (
-        f", <a href='#reproductions'>{summary['reproductions_ok']} of {len(repros)} paper "
-        "reproductions</a> hold"
-        if repros
-        else ""
-    )
+    title = summary.get("title", "eigengait demo")
     return page(
-        summary.get("title", "eigengait demo"),
-        f"""<h1>{esc(summary.get("title", "eigengait demo"))}</h1>
-{f"<p><b>{esc(summary['note'])}</b></p>" if summary.get("note") else ""}
-<p>eigengait {esc(summary["eigengait_version"])}{" (quick)" if summary["quick"] else ""}:
-{summary["ok"]} runs finished, {summary["failed"]} failed, {len(summary["skipped"])} models
-skipped{repro_count}, {summary["wall_time"]:.1f} s. Energy drift is max |E(t) - E(0)| /
-|E(0)| along the run; it is a check only for conservative scenarios.
-Data: <a href="summary.json">summary.json</a>.
-</p>
+        f"{title}: model zoo",
+        f"""<p><a href="index.html">&larr; {esc(title)}</a></p>
+<h1>Model zoo gallery</h1>
+<p>{summary["ok"]} runs finished, {summary["failed"]} failed, {len(summary["skipped"])} models
+skipped. Energy drift is max |E(t) - E(0)| / |E(0)| along the run; it is a check only for
+conservative scenarios.</p>
 {_RUNS_HEAD + "".join(rows) + "</tbody></table>" if rows else ""}
 {f"<h2>Skipped models</h2><ul>{skipped}</ul>" if skipped else ""}
-{repro_html}
 <h2>Figures and animations</h2>
 {"".join(figures)}
 """,
     )
 
 
-def _cell(value: Any, unit: str) -> str:
-    from eigengait.papers.registry import format_value
+def render_index(summary: Mapping) -> str:
+    """The overview page (``index.html``) of a demo summary; the document pages and the
+    gallery are written by :func:`eigengait.report.ledger_pages.write_pages`."""
+    from eigengait.papers.registry import ledger_summary
+    from eigengait.report.ledger_pages import render_overview
 
-    text = format_value(value)
-    numeric = isinstance(value, int | float) and not isinstance(value, bool)
-    return f"{text} {unit}" if unit and numeric and text else text
-
-
-def render_reproductions(records: Sequence[Mapping]) -> str:
-    """The HTML section of the paper reproductions: one table (a header row per
-    reproduction, then its rows or its error) and the figures of each."""
-    from eigengait.papers.registry import format_tolerance, reproduction_ok
-
-    esc = html.escape
-    body = []
-    for rec in records:
-        state = "ok" if reproduction_ok(rec) else "FAILED"
-        body.append(
-            f"<tr class='group'><th colspan='6' id='repro-{esc(rec['key'])}'>"
-            f"{esc(rec['title'])} <small>({esc(rec['paper'])}; {rec['passed']}/{rec['total']}"
-            f" rows pass, {_fmt(rec['wall_time'], '.1f')} s: {state})</small></th></tr>"
-        )
-        for r in rec["rows"]:
-            note = f"<br><small>{esc(r['note'])}</small>" if r.get("note") else ""
-            body.append(
-                f"<tr class='{'good' if r['ok'] else 'bad'}'><td>{esc(r['quantity'])}</td>"
-                f"<td>{esc(_cell(r['ours'], r['unit']))}{note}</td>"
-                f"<td>{esc(_cell(r['published'], r['unit']))}</td>"
-                f"<td>{esc(format_tolerance(r))}</td><td>{esc(r['source'])}</td>"
-                f"<td>{'pass' if r['ok'] else 'FAIL'}</td></tr>"
-            )
-        if rec["error"]:
-            body.append(f"<tr class='bad'><td colspan='6'>error: {esc(rec['error'])}</td></tr>")
-    figures = []
-    for rec in records:
-        media = "".join(
-            f"<a href='{esc(f)}'><img src='{esc(f)}' alt='{esc(f)}'></a>" for f in rec["figures"]
-        )
-        if media:
-            figures.append(
-                f"<section><h3>{esc(rec['title'])}</h3><div class='media'>{media}</div></section>"
-            )
-    passed = sum(r["passed"] for r in records)
-    total = sum(r["total"] for r in records)
-    ok = sum(reproduction_ok(r) for r in records)
-    return f"""<h2 id="reproductions">Paper reproductions</h2>
-<p>{ok} of {len(records)} reproductions hold completely; {passed} of {total} rows pass.
-Every eigengait value is computed in this run. Where the paper or the spec states a result
-without a number, the published column quotes it (tolerance "qualitative"); where the
-reference is eigengait's own documented value, the source says so.</p>
-<table><thead><tr><th>quantity</th><th>eigengait</th><th>published / reference</th>
-<th>tolerance</th><th>source</th><th>pass</th></tr></thead>
-<tbody>{"".join(body)}</tbody></table>
-{"".join(figures)}
-"""
+    recs = summary.get("reproductions", [])
+    return render_overview(summary, summary.get("ledger") or ledger_summary(recs))

@@ -65,7 +65,7 @@ def write_report(
     ``results.zarr``), a study file (run first, into ``out/results``) or the output
     directory of ``reproduce``/``demo`` (its page rendered again from ``summary.json``,
     figures copied). Returns ``{"kind", "page", "figures", ...}``."""
-    from eigengait.report.html import render_index
+    from eigengait.report.ledger_pages import write_pages
     from eigengait.report.study_report import write_study_report
     from eigengait.studies import load_study, open_results, run_study
 
@@ -79,8 +79,8 @@ def write_report(
             for f in files:
                 shutil.copy2(src / f, out / f)
             shutil.copy2(src / "summary.json", out / "summary.json")
+        write_pages(summary, out)
         page = out / "index.html"
-        page.write_text(render_index(summary))
         return {"kind": "reproductions", "page": str(page), "figures": files}
     if src.suffix == ".toml" or (src.is_file() and not src.is_dir()):
         result = run_study(

@@ -11,7 +11,7 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass
 
-from eigengait.errors import ModelLoadError, unknown_name
+from eigengait.errors import unknown_name
 from eigengait.model.hybrid import HybridSystem
 
 # name -> module (lazy, so importing the zoo does not build every model)
@@ -56,20 +56,6 @@ def module(name: str):
     return importlib.import_module(_REGISTRY[name])
 
 
-def load_module(name: str):
-    """The zoo module of ``name``, as :func:`module`, with a failing import reported as
-    :class:`~eigengait.errors.ModelLoadError` naming the model (an unknown name raises
-    :class:`~eigengait.errors.ModelError` with the close matches)."""
-    if name not in _REGISTRY:
-        raise unknown_name("model", name, _REGISTRY)
-    try:
-        return importlib.import_module(_REGISTRY[name])
-    except Exception as err:
-        raise ModelLoadError(
-            f"model {name!r} could not be imported: {type(err).__name__}: {err}"
-        ) from err
-
-
 def get(name: str, **options) -> HybridSystem:
     """Build the zoo model ``name`` (options are model-specific, e.g. ``ground="rigid"``)."""
     return module(name).build(**options)
@@ -87,4 +73,4 @@ def info(name: str) -> ModelInfo:
     )
 
 
-__all__ = ["ModelInfo", "get", "info", "load_module", "module", "names"]
+__all__ = ["ModelInfo", "get", "info", "module", "names"]

@@ -65,7 +65,7 @@ def _prepared(text: str, entry: Analysis) -> tuple[Study, Any, Any]:
     ensure_registered(entry)
     key = f"{hash(text)}:{entry.name}"
     if key not in _WORKER_CACHE:
-        from eigengait.cli.common import build_model
+        from eigengait.robots.loading import build_model
 
         study = parse_study(text)
         system = build_model(study.model, {k: str(v) for k, v in study.options.items()})[0]

@@ -258,7 +258,7 @@ def _numbers(where: str, table: Mapping) -> dict[str, float]:
 
 
 def _build(name: str, options: Mapping):
-    from eigengait.cli.common import build_model
+    from eigengait.robots.loading import build_model
 
     for key, value in options.items():
         if not isinstance(value, str | int | float | bool):

@@ -142,9 +142,9 @@ def slip_stability_map(
     ``slip_stability_map`` (eigengait.studies: one fixed point and Floquet analysis per
     point, on a process pool by default, stored in ``out/slip-stability-map-study``),
     every fixed point checked by ``forward_steps`` strides."""
-    from eigengait.report.study_report import plot_metric_map
     from eigengait.studies import library_study, run_study
     from eigengait.studies.edit import with_values
+    from eigengait.viz.maps import plot_metric_map
 
     study = with_values(
         library_study("slip_stability_map").read_text(),
