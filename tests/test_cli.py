@@ -519,9 +519,10 @@ def test_demo_reports_a_failing_reproduction_and_goes_on(tmp_path, monkeypatch):
     assert [r["ok"] for r in nan["rows"]] == [False, True] and "missing.png" in nan["error"]
     page = (tmp_path / "paper-unassigned.html").read_text()
     assert "error: RuntimeError: no gait here" in page and "<td class='differs'>" in page
-    assert "id='repro-boom'" in page and "paper-unassigned.html#repro-nan" in (
-        tmp_path / "index.html"
-    ).read_text()
+    assert (
+        "id='repro-boom'" in page
+        and "paper-unassigned.html#repro-nan" in (tmp_path / "index.html").read_text()
+    )
     doc = json.loads((tmp_path / "summary.json").read_text())  # strict JSON: NaN -> null
     assert doc["reproductions"][1]["rows"][0]["ours"] is None
     text = demo_text(summary)
