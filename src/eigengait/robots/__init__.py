@@ -11,7 +11,7 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass
 
-from eigengait.errors import unknown_name
+from eigengait.errors import ModelError, unknown_name
 from eigengait.model.hybrid import HybridSystem
 
 # name -> module (lazy, so importing the zoo does not build every model)
@@ -45,19 +45,38 @@ class ModelInfo:
 
 
 def names() -> list[str]:
+    """The zoo's model names (a user's own models are named by reference: see
+    :mod:`eigengait.robots.references`; installed ones by :func:`installed_names`)."""
     return list(_REGISTRY)
 
 
+def installed_names() -> list[str]:
+    """Models that installed packages declare in the entry-point group
+    ``eigengait.models``."""
+    from eigengait.robots.references import installed
+
+    return sorted(installed())
+
+
 def module(name: str):
-    """The Python module of the zoo model ``name`` (its ``build``, ``SCENARIOS``,
-    ``REFERENCE``, ``DRAWING``...)."""
-    if name not in _REGISTRY:
-        raise unknown_name("model", name, _REGISTRY)
-    return importlib.import_module(_REGISTRY[name])
+    """The Python module of the model ``name`` (its ``build``, ``SCENARIOS``,
+    ``REFERENCE``, ``DRAWING``...): a zoo name, or a user's model as ``"my_robot.py:build"``,
+    ``"package.module:build"`` or an installed entry point
+    (:mod:`eigengait.robots.references`)."""
+    if not isinstance(name, str):
+        raise ModelError(f"model: expected a name (str), got {type(name).__name__} {name!r}")
+    if name in _REGISTRY:
+        return importlib.import_module(_REGISTRY[name])
+    from eigengait.robots.references import installed, is_reference, resolve
+
+    if is_reference(name) or name in installed():
+        return resolve(name)
+    raise unknown_name("model", name, [*_REGISTRY, *installed()])
 
 
 def get(name: str, **options) -> HybridSystem:
-    """Build the zoo model ``name`` (options are model-specific, e.g. ``ground="rigid"``)."""
+    """Build the model ``name`` (a zoo name or a user's reference; options are
+    model-specific, e.g. ``ground="rigid"``)."""
     return module(name).build(**options)
 
 
@@ -73,4 +92,4 @@ def info(name: str) -> ModelInfo:
     )
 
 
-__all__ = ["ModelInfo", "get", "info", "module", "names"]
+__all__ = ["ModelInfo", "get", "info", "installed_names", "module", "names"]

@@ -16,10 +16,16 @@ def load_module(name: str):
     """The zoo module of ``name``, as :func:`module`, with a failing import reported as
     :class:`~eigengait.errors.ModelLoadError` naming the model (an unknown name raises
     :class:`~eigengait.errors.ModelError` with the close matches)."""
-    if name not in robots._REGISTRY:
-        raise unknown_name("model", name, robots._REGISTRY)
+    from eigengait.robots.references import installed, is_reference
+
+    if not isinstance(name, str):
+        raise ModelError(f"model: expected a name (str), got {type(name).__name__} {name!r}")
+    if name not in robots._REGISTRY and not is_reference(name) and name not in installed():
+        raise unknown_name("model", name, [*robots._REGISTRY, *installed()])
     try:
         return robots.module(name)
+    except ModelError:
+        raise
     except Exception as err:
         raise ModelLoadError(
             f"model {name!r} could not be imported: {type(err).__name__}: {err}"
