@@ -3,6 +3,8 @@ plan (grids, ranges, random draws with a seed) and the analysis registry."""
 
 from __future__ import annotations
 
+import tomllib
+
 import numpy as np
 import pytest
 
@@ -124,6 +126,21 @@ def test_shipped_study_and_edits_are_valid():
         with_values(study.text, {"vary.k.n": 0})
     with pytest.raises(ValueError, match="unknown library study"):
         library_study("nope")
+
+
+def test_with_values_edits_a_varied_state_and_keeps_valid_toml():
+    text = BASE + '[vary."state.y"]\nvalues = [0.9, 1.0]  # apex heights\n'
+    study = with_values(text, {'vary."state.y".values': [0.8, 0.9, 1.1], "vary.k.n": 2})
+    assert study.shape == (2, 3) and "# apex heights" in study.text
+    assert tomllib.loads(study.text)["vary"]["state.y"]["values"] == [0.8, 0.9, 1.1]
+    same = with_values(text, {("vary", "state.y", "values"): [1.2]})
+    assert same.shape == (3, 1)
+    added = with_values(text, {"analysis.t_max": 2.0})
+    assert added.settings["t_max"] == 2.0
+    with pytest.raises(StudyError, match="unterminated quote"):
+        with_values(text, {'vary."state.y.values': [1.0]})
+    with pytest.raises(StudyError, match="is a value, not a table"):
+        with_values(text, {"vary.k.n.x": 1})
 
 
 def energy_of_apex(point):
