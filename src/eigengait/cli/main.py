@@ -26,6 +26,7 @@ import contextlib
 import io
 import json
 import os
+import re
 import sys
 import traceback
 from collections.abc import Sequence
@@ -187,10 +188,27 @@ def _fail(message: str, code: int, as_json: bool, **extra: Any) -> int:
     return code
 
 
+_NEGATIVE = re.compile(r"^-(\d|\.\d|inf\b)[^=\s]*$")
+
+
+def attach_negative_values(argv: list[str]) -> list[str]:
+    """``--energy -14:5`` -> ``--energy=-14:5``: a value that starts with a minus sign
+    (a negative number, range or list) joined to the long option before it, so that
+    argparse does not read it as an option."""
+    out: list[str] = []
+    for token in argv:
+        prev = out[-1] if out else ""
+        if _NEGATIVE.match(token) and prev.startswith("--") and "=" not in prev and prev != "--":
+            out[-1] = f"{prev}={token}"
+        else:
+            out.append(token)
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line with ``argv`` (default ``sys.argv[1:]``); returns the exit
     code (see the module docstring)."""
-    argv = list(sys.argv[1:] if argv is None else argv)
+    argv = attach_negative_values(list(sys.argv[1:] if argv is None else argv))
     as_json = "--json" in argv
     try:
         args = build_parser().parse_args(argv)
