@@ -15,6 +15,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "eigengait"
 RANK = {
     "errors": 0,
     "serialize": 0,
+    "results_io": 0,
     "model": 1,
     "robots": 1.5,
     "sim": 2,

@@ -16,7 +16,9 @@ from eigengait.orbits import (
     floquet_multipliers,
     stability_map,
 )
-from eigengait.orbits.stability_map import CONVERGED, FAILED
+from eigengait.orbits.basin import Basin
+from eigengait.orbits.stability_map import CONVERGED, FAILED, StabilityMap
+from eigengait.results_io import ResultFileError
 from eigengait.robots import compass_gait, slip
 from eigengait.viz.orbit_plots import (
     plot_basin,
@@ -105,11 +107,22 @@ def test_stability_map_datasets(slip_grid, tmp_path):
     assert (data["stable"] == slip_grid.stable).all()
     assert np.allclose(data["Z"], slip_grid.Z, equal_nan=True)
     doc = json.loads(slip_grid.save(tmp_path / "map.json").read_text())
-    assert doc["found"] == int(slip_grid.found.sum())
-    assert doc["stable"] == slip_grid.stable.tolist()
+    assert doc["summary"]["found"] == int(slip_grid.found.sum())
+    for suffix in (".json", ".zarr", ".nc", ".npz"):
+        back = StabilityMap.load(slip_grid.save(tmp_path / f"again{suffix}"))
+        assert back.coordinates == slip_grid.coordinates and back.x_name == slip_grid.x_name
+        assert (back.stable == slip_grid.stable).all() and back.stable.dtype == bool
+        assert np.array_equal(back.multipliers, slip_grid.multipliers, equal_nan=True)
+        assert np.array_equal(back.Z, slip_grid.Z, equal_nan=True), suffix
+        assert back.stats == slip_grid.stats and back.forward_steps == slip_grid.forward_steps
+    with pytest.raises(ResultFileError, match="holds a StabilityMap, not a Basin"):
+        Basin.load(tmp_path / "again.json")
+    (tmp_path / "junk.json").write_text("{}")
+    with pytest.raises(ResultFileError, match="not an eigengait result file"):
+        StabilityMap.load(tmp_path / "junk.json")
 
 
-def test_compass_gait_basin(cg):
+def test_compass_gait_basin(cg, tmp_path):
     pm, fp = cg
     basin = basin_of_attraction(
         pm,
@@ -118,6 +131,11 @@ def test_compass_gait_basin(cg):
         n_steps=30,
     )
     grid = basin.grid(basin.converged)
+    back = Basin.load(basin.save(tmp_path / "basin.zarr"))
+    assert back.axes == basin.axes and (back.converged == basin.converged).all()
+    assert np.array_equal(back.values[0], basin.values[0]) and back.shape == basin.shape
+    assert np.array_equal(back.lyapunov.matrix, basin.lyapunov.matrix)
+    assert back.lyapunov.level == basin.lyapunov.level
     assert basin.target == "fixed_point"
     assert 0.3 < basin.fraction() < 0.8 and basin.fell.any()
     # the start next to the fixed point converges; slow starts fall backwards

@@ -28,3 +28,31 @@ def jsonable(obj: Any) -> Any:
     if obj is None or isinstance(obj, bool | int | str):
         return obj
     return str(obj)
+
+
+def compact_repr(obj: Any, *, limit: int = 6) -> str:
+    """A short repr of a result dataclass: small arrays and sequences in full, larger ones
+    by shape (``array(25, 25)``), long strings cut; for a quick look in a session, not a
+    serialisation (use ``save``)."""
+    import dataclasses
+
+    def short(v: Any) -> str:
+        if isinstance(v, np.ndarray):
+            if v.size <= limit:
+                return np.array2string(v, precision=6, separator=", ")
+            return f"array({', '.join(map(str, v.shape))})"
+        if isinstance(v, list | tuple) and len(v) > limit:
+            return f"<{len(v)} items>"
+        if isinstance(v, float):
+            return f"{v:.6g}"
+        if isinstance(v, str) and len(v) > 60:
+            return repr(v[:57] + "...")
+        if isinstance(v, dict) and len(v) > limit:
+            return f"<dict of {len(v)}>"
+        if dataclasses.is_dataclass(v) and not isinstance(v, type):
+            return f"{type(v).__name__}(...)"
+        return repr(v)
+
+    fields = [f for f in dataclasses.fields(obj) if f.repr]
+    inner = ", ".join(f"{f.name}={short(getattr(obj, f.name))}" for f in fields)
+    return f"{type(obj).__name__}({inner})"

@@ -35,11 +35,14 @@ from eigengait.errors import ModelError, unknown_name
 from eigengait.orbits.floquet import reduce_multipliers
 from eigengait.orbits.newton import FixConditions, FixedPoint
 from eigengait.orbits.poincare import PoincareMap
+from eigengait.serialize import compact_repr
 
 
 @dataclass(frozen=True)
 class LyapunovEstimate:
     """``v(z) = (W^T (z - center))^T C (W^T (z - center))`` and its estimated level."""
+
+    __repr__ = compact_repr
 
     center: np.ndarray
     basis: np.ndarray
@@ -74,6 +77,8 @@ class Basin:
     """Basin samples: ``Z0`` (N, nz) starts, ``converged``, ``fell`` (N,), ``steps`` to
     converge (-1 if not), for the grid ``axes``/``values`` (``shape`` = (ny, nx) for a
     grid, ``None`` for random samples)."""
+
+    __repr__ = compact_repr
 
     axes: tuple[str, str]
     values: tuple[np.ndarray, np.ndarray]
@@ -112,32 +117,18 @@ class Basin:
         }
 
     def save(self, path: str | Path) -> Path:
-        import json
+        """Write the basin to ``path``: ``.zarr`` or ``.nc`` (an xarray dataset), ``.json``
+        (every field, with :meth:`summary` on top) or ``.npz``; :meth:`load` reads it back."""
+        from eigengait.results_io import save_result
 
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if path.suffix == ".json":
-            doc = {
-                **self.summary(),
-                "Z0": self.Z0.tolist(),
-                "converged": self.converged.tolist(),
-                "fell": self.fell.tolist(),
-                "steps": self.steps.tolist(),
-            }
-            path.write_text(json.dumps(doc))
-        else:
-            np.savez_compressed(
-                path,
-                axes=np.array(self.axes),
-                x=self.values[0],
-                y=self.values[1],
-                Z0=self.Z0,
-                converged=self.converged,
-                fell=self.fell,
-                steps=self.steps,
-                fixed_point=self.fixed_point,
-            )
-        return path
+        return save_result(self, path)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Basin:
+        """The basin saved at ``path`` by :meth:`save`."""
+        from eigengait.results_io import load_result
+
+        return load_result(path, expected=cls)
 
 
 def basin_of_attraction(

@@ -36,6 +36,7 @@ from eigengait.errors import ModelError, unknown_name
 from eigengait.orbits.floquet import floquet_multipliers
 from eigengait.orbits.newton import FixConditions, FixedPoint
 from eigengait.orbits.poincare import OrbitError, PoincareMap
+from eigengait.serialize import compact_repr
 
 
 @dataclass(frozen=True)
@@ -87,6 +88,8 @@ class GaitFamily:
     ``"max_points"``, ``"step_too_small"``) with ``message``; work counters ``stats``.
     """
 
+    __repr__ = compact_repr
+
     parameter: str
     values: np.ndarray
     coordinates: tuple[str, ...]
@@ -123,28 +126,18 @@ class GaitFamily:
         }
 
     def save(self, path: str | Path) -> Path:
-        """Write the family as ``.npz`` (arrays) or ``.json``."""
-        import json
+        """Write the family to ``path``: ``.zarr`` or ``.nc`` (an xarray dataset), ``.json``
+        (every field, with :meth:`as_dict` on top) or ``.npz``; :meth:`load` reads it back."""
+        from eigengait.results_io import save_result
 
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if path.suffix == ".json":
-            path.write_text(json.dumps(self.as_dict()))
-        else:
-            np.savez_compressed(
-                path,
-                parameter=self.parameter,
-                values=self.values,
-                coordinates=np.array(self.coordinates),
-                Z=self.Z,
-                states=self.states,
-                params=self.params,
-                periods=self.periods,
-                multipliers=self.multipliers,
-                spectral_radius=self.spectral_radius,
-                stable=self.stable,
-            )
-        return path
+        return save_result(self, path)
+
+    @classmethod
+    def load(cls, path: str | Path) -> GaitFamily:
+        """The family saved at ``path`` by :meth:`save`."""
+        from eigengait.results_io import load_result
+
+        return load_result(path, expected=cls)
 
 
 def continue_gait_family(

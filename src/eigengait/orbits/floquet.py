@@ -34,6 +34,7 @@ from scipy.linalg import null_space
 from eigengait.errors import ModelError, unknown_name
 from eigengait.orbits.newton import FixedPoint
 from eigengait.orbits.poincare import PoincareMap
+from eigengait.serialize import compact_repr
 from eigengait.sim import FlowMap, simulate
 
 
@@ -56,6 +57,8 @@ class Floquet:
     ``"unstable"`` or ``"marginal"`` (within ``margin`` of the unit circle);
     ``instability`` the kind of the largest non-trivial multiplier when unstable.
     """
+
+    __repr__ = compact_repr
 
     multipliers: np.ndarray
     nontrivial: np.ndarray
@@ -228,6 +231,8 @@ class Monodromy:
     overwritten coordinates removed), taken at ``state`` (the orbit point half-way from
     the section to the first event after it, so no event sits at the ends of the period),
     and its multipliers; ``flow_residual = |M f - f| / |f|`` checks the flow multiplier."""
+
+    __repr__ = compact_repr
 
     matrix: np.ndarray
     coordinates: tuple[str, ...]

@@ -27,6 +27,7 @@ import numpy as np
 
 from eigengait.errors import ModelError, unknown_name
 from eigengait.orbits.poincare import OrbitError, PoincareMap
+from eigengait.serialize import compact_repr
 
 
 @dataclass(frozen=True)
@@ -67,6 +68,8 @@ class FixedPoint:
     largest scaled residual; ``status`` ``"converged"``, ``"max_iter"`` or
     ``"line_search_failed"`` with a ``message``; ``history`` the residual per iteration.
     """
+
+    __repr__ = compact_repr
 
     z: np.ndarray
     coordinates: tuple[str, ...]

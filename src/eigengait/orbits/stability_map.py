@@ -29,6 +29,7 @@ from eigengait.errors import ModelError, unknown_name
 from eigengait.orbits.floquet import classify, reduce_multipliers
 from eigengait.orbits.newton import FixConditions, NewtonOptions, initial_z
 from eigengait.orbits.poincare import PoincareMap
+from eigengait.serialize import compact_repr
 
 #: Status codes of a grid point.
 CONVERGED, NOT_CONVERGED, FAILED = 0, 1, 2
@@ -48,6 +49,8 @@ class StabilityMap:
     points, ``periods``, ``attracts`` (forward-simulation verdict, or all False when not
     run) and ``stats`` work counters.
     """
+
+    __repr__ = compact_repr
 
     x_name: str
     x_values: np.ndarray
@@ -88,42 +91,18 @@ class StabilityMap:
         }
 
     def save(self, path: str | Path) -> Path:
-        """``.npz`` with every array, or ``.json``."""
-        import json
+        """Write the map to ``path``: ``.zarr`` or ``.nc`` (an xarray dataset), ``.json``
+        (every field, with :meth:`summary` on top) or ``.npz``; :meth:`load` reads it back."""
+        from eigengait.results_io import save_result
 
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if path.suffix == ".json":
-            rho = np.where(np.isfinite(self.spectral_radius), self.spectral_radius, -1.0)
-            doc = {
-                **self.summary(),
-                "x_values": self.x_values.tolist(),
-                "y_values": self.y_values.tolist(),
-                "coordinates": list(self.coordinates),
-                "status": self.status.tolist(),
-                "stable": self.stable.tolist(),
-                "spectral_radius": rho.tolist(),
-                "attracts": self.attracts.tolist(),
-                "status_names": STATUS_NAMES,
-            }
-            path.write_text(json.dumps(doc))
-        else:
-            np.savez_compressed(
-                path,
-                x_name=self.x_name,
-                x_values=self.x_values,
-                y_name=self.y_name,
-                y_values=self.y_values,
-                coordinates=np.array(self.coordinates),
-                status=self.status,
-                stable=self.stable,
-                spectral_radius=self.spectral_radius,
-                multipliers=self.multipliers,
-                Z=self.Z,
-                periods=self.periods,
-                attracts=self.attracts,
-            )
-        return path
+        return save_result(self, path)
+
+    @classmethod
+    def load(cls, path: str | Path) -> StabilityMap:
+        """The map saved at ``path`` by :meth:`save`."""
+        from eigengait.results_io import load_result
+
+        return load_result(path, expected=cls)
 
 
 def stability_map(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -116,6 +117,58 @@ class Trajectory:
             for t in self.event_times(name)
         ]
         return np.array(rows).reshape(len(rows), self.x.shape[1])
+
+    def save(self, path: str | Path) -> Path:
+        """Write the run to ``path``: ``.zarr`` or ``.nc`` (an xarray dataset of the
+        samples, events and sensitivities), ``.json``, ``.npz``, or ``.csv`` (the samples
+        only: time, mode and one column per state, for a spreadsheet). The model is not
+        stored: :meth:`load` takes it."""
+        path = Path(path)
+        if path.suffix == ".csv":
+            return self.to_csv(path)
+        from eigengait.results_io import save_result
+
+        return save_result(self, path, exclude=("system",))
+
+    @classmethod
+    def load(cls, path: str | Path, system: HybridSystem) -> Trajectory:
+        """The run saved at ``path`` by :meth:`save` (not ``.csv``), for ``system``."""
+        from eigengait.results_io import load_result
+
+        traj = load_result(path, expected=cls, system=system)
+        if traj.x.shape[1] != system.nx:
+            from eigengait.errors import ModelError
+
+            raise ModelError(
+                f"load: {str(path)!r} has {traj.x.shape[1]} states, model {system.name!r} "
+                f"has {system.nx}"
+            )
+        return traj
+
+    def to_csv(self, path: str | Path) -> Path:
+        """The samples as CSV: ``t``, ``mode`` and one column per state (named as the
+        model names them, units in the header)."""
+        import csv
+
+        path = Path(path)
+        units = dict(zip(self.system.state_names, self.system.state_units, strict=False))
+        head = ["t [s]", "mode"] + [
+            f"{n} [{units[n]}]" if units.get(n) else n for n in self.system.state_names
+        ]
+        with path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(head)
+            for ti, mi, xi in zip(self.t, self.mode, self.x, strict=True):
+                w.writerow([repr(float(ti)), mi, *(repr(float(v)) for v in xi)])
+        return path
+
+    def __repr__(self) -> str:
+        return (
+            f"Trajectory({self.system.name}: {self.status} at t = {self.t_final:.6g} s in "
+            f"mode {self.final_mode!r}, {len(self.events)} events, {len(self.t)} samples"
+            + (", with sensitivities" if self.sensitivities is not None else "")
+            + ")"
+        )
 
     def as_dict(self) -> dict:
         """JSON-ready summary (no samples)."""
