@@ -16,6 +16,7 @@ RANK = {
     "errors": 0,
     "serialize": 0,
     "results_io": 0,
+    "progress": 0,
     "model": 1,
     "robots": 1.5,
     "sim": 2,

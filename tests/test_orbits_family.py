@@ -35,7 +35,7 @@ def test_slip_family_in_energy(slip_start):
     """At alpha0 = 68 deg the gait loses stability by a flip as the energy (speed) rises,
     and the family folds back at low energy."""
     pm, fp = slip_start
-    up = continue_gait_family(pm, fp, "energy", (1200, 3000), fix={"energy": E0})
+    up = continue_gait_family(pm, fp, "energy", (1200, 3000), fix={"energy": E0}, direction=1)
     down = continue_gait_family(pm, fp, "energy", (1200, 3000), fix={"energy": E0}, direction=-1)
     assert up.status == down.status == "range_left"
     ((kind, where),) = _kinds(up)
@@ -56,7 +56,7 @@ def test_slip_family_in_alpha0(slip_start):
     flip near 68.8 deg; the family ends near 70.8 deg where the flight phase vanishes."""
     pm, fp = slip_start
     lo, hi = np.radians(60), np.radians(75)
-    up = continue_gait_family(pm, fp, "alpha0", (lo, hi), fix={"energy": E0})
+    up = continue_gait_family(pm, fp, "alpha0", (lo, hi), fix={"energy": E0}, direction=1)
     down = continue_gait_family(pm, fp, "alpha0", (lo, hi), fix={"energy": E0}, direction=-1)
     assert [k for k, _ in _kinds(up)] == ["flip"]
     assert np.degrees(up.bifurcations[0].parameter) == pytest.approx(68.82, abs=0.05)
@@ -80,7 +80,7 @@ def test_compass_gait_family_in_retraction_speed():
     )
     fp = find_fixed_point(pm, params={"phid": -0.1})
     opts = ContinuationOptions(step=0.05, max_step=0.3)
-    up = continue_gait_family(pm, fp, "phid", (-0.3, 0.1), options=opts)
+    up = continue_gait_family(pm, fp, "phid", (-0.3, 0.1), direction=1, options=opts)
     down = continue_gait_family(pm, fp, "phid", (-0.3, 0.1), direction=-1, options=opts)
     ((k_up, p_up),), ((k_dn, p_dn),) = _kinds(up), _kinds(down)
     assert k_up == "branch" and p_up == pytest.approx(0.0079, abs=2e-3)  # mu through +1
@@ -109,6 +109,7 @@ def test_rigid_slip_family_under_the_touchdown_angle_law(c, expected):
         "speed",
         (0.2, 0.45),
         fix=fix,
+        direction=1,
         floquet={"families": 1},
         options=ContinuationOptions(step=0.05, max_step=0.5),
     )
@@ -134,6 +135,7 @@ def test_lls_family_in_the_cop_position():
         "b1",
         (-0.003, 0.003),
         fix=fix,
+        direction=1,
         floquet={"symmetries": [lls.rotation_generator]},
         options=ContinuationOptions(step=0.05, max_step=0.3),
     )

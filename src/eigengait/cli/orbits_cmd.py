@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-_DATA_EXT = (".json", ".npz")
+_DATA_EXT = (".json", ".npz", ".zarr", ".nc")
 
 
 def register(subparsers) -> None:

@@ -21,14 +21,14 @@ from eigengait.cli.common import (
 from eigengait.errors import SimulationError
 from eigengait.serialize import jsonable
 
-_TRAJ_EXT, _PLOT_EXT = (".json", ".npz"), (".png", ".svg", ".pdf")
+_TRAJ_EXT, _PLOT_EXT = (".json", ".npz", ".csv"), (".png", ".svg", ".pdf")
 
 
 def cmd_simulate(args: argparse.Namespace) -> tuple[dict, str]:
     from eigengait.sim import SimOptions, simulate
 
     if args.out and Path(args.out).suffix.lower() not in _TRAJ_EXT:
-        raise UsageError(f"--out: the file must end in .json or .npz, got {args.out!r}")
+        raise UsageError(f"--out: the file must end in .json, .npz or .csv, got {args.out!r}")
     if args.plot and Path(args.plot).suffix.lower() not in _PLOT_EXT:
         raise UsageError(f"--plot: the file must end in .png, .svg or .pdf, got {args.plot!r}")
     if args.animate and Path(args.animate).suffix.lower() != ".gif":
@@ -169,6 +169,8 @@ def write_trajectory(traj, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     sys_ = traj.system
+    if path.suffix.lower() == ".csv":
+        return traj.to_csv(path)
     if path.suffix.lower() == ".json":
         doc = {
             "model": sys_.name,

@@ -33,7 +33,9 @@ def register(subparsers) -> None:
     sub = p.add_subparsers(dest="study_command", metavar="SUBCOMMAND", parser_class=type(p))
     sub.required = True
     p = sub.add_parser("run", help="run a study file into a result directory")
-    p.add_argument("file", help="study file (TOML), or the name of a shipped study")
+    p.add_argument(
+        "file", help="study file (TOML), the name of a shipped study, or - to read standard input"
+    )
     p.add_argument("--out", metavar="DIR", help="result directory (default: ./study-NAME)")
     _executor_args(p)
     p.set_defaults(func=cmd_study_run)
@@ -78,7 +80,17 @@ def _text(summary: dict) -> str:
 def cmd_study_run(args: argparse.Namespace) -> tuple[dict, str]:
     from eigengait.studies import load_study, run_study
 
-    study = load_study(_study_file(args.file))
+    if args.file == "-":
+        import sys
+
+        from eigengait.studies.spec import StudyError, parse_study
+
+        text = sys.stdin.read()
+        if not text.strip():
+            raise StudyError("study run -: standard input is empty (pipe a study file in)")
+        study = parse_study(text)
+    else:
+        study = load_study(_study_file(args.file))
     out = args.out or f"study-{study.name}"
     summary = run_study(study, out, **_run_kwargs(args)).summary()
     return summary, _text(summary)

@@ -35,6 +35,7 @@ from eigengait.errors import ModelError, unknown_name
 from eigengait.orbits.floquet import reduce_multipliers
 from eigengait.orbits.newton import FixConditions, FixedPoint
 from eigengait.orbits.poincare import PoincareMap
+from eigengait.progress import bar
 from eigengait.serialize import compact_repr
 
 
@@ -144,12 +145,14 @@ def basin_of_attraction(
     lyapunov_samples: int = 400,
     lyapunov_weight: str = "modal",
     seed: int = 0,
+    progress: bool | None = None,
 ) -> Basin:
     """Sample the basin of ``fixed_point`` over two reduced coordinates.
 
     ``axes``: two coordinate names -> values (a grid of ``len(x) * len(y)`` starts), or,
     with ``samples=N``, N random starts uniform in each axis' ``(min, max)``.
-    ``lyapunov_weight``: ``"modal"`` or ``"identity"`` (see :func:`_lyapunov_matrix`).
+    ``lyapunov_weight``: ``"modal"`` or ``"identity"`` (see :func:`_lyapunov_matrix`);
+    ``progress``: a bar of the samples settled (see :mod:`eigengait.progress`).
     """
     if lyapunov_weight not in ("modal", "identity"):
         raise ModelError(f"lyapunov_weight must be 'modal' or 'identity', got {lyapunov_weight!r}")
@@ -178,7 +181,8 @@ def basin_of_attraction(
     if target == "auto":
         target = "periodic" if cons else "fixed_point"
     scale = np.where(np.abs(zs) > 1e-6, np.abs(zs), 1.0)
-    conv, fell, steps, n_eval = _iterate(pmap, Z0, p, zs, scale, n_steps, tol, target)
+    with bar(progress, total=Z0.shape[0], desc="basin", unit="start") as pbar:
+        conv, fell, steps, n_eval = _iterate(pmap, Z0, p, zs, scale, n_steps, tol, target, pbar)
     ly = None
     if lyapunov:
         ly = _lyapunov(pmap, zs, p, A, cons, Z0, lyapunov_samples, seed, lyapunov_weight)
@@ -200,7 +204,7 @@ def basin_of_attraction(
     )
 
 
-def _iterate(pmap, Z0, p, zs, scale, n_steps, tol, target):
+def _iterate(pmap, Z0, p, zs, scale, n_steps, tol, target, pbar=None):
     n = Z0.shape[0]
     Z = Z0.copy()
     conv = np.zeros(n, dtype=bool)
@@ -212,6 +216,8 @@ def _iterate(pmap, Z0, p, zs, scale, n_steps, tol, target):
         conv[hit], steps[hit] = True, 0
     for k in range(1, n_steps + 1):
         idx = np.flatnonzero(~conv & ~fell)
+        if pbar is not None:
+            pbar.update(int(n - idx.size - pbar.n))
         if idx.size == 0:
             break
         Zn, _, ok = pmap.batch(Z[idx], p)

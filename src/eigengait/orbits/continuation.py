@@ -26,6 +26,7 @@ each located by linear interpolation of its test function.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +37,7 @@ from eigengait.errors import ModelError, unknown_name
 from eigengait.orbits.floquet import floquet_multipliers
 from eigengait.orbits.newton import FixConditions, FixedPoint
 from eigengait.orbits.poincare import OrbitError, PoincareMap
+from eigengait.progress import bar
 from eigengait.serialize import compact_repr
 
 
@@ -148,16 +150,30 @@ def continue_gait_family(
     *,
     fix: Mapping[str, float] | None = None,
     free: Sequence[str] = (),
-    direction: int = 1,
+    direction: int | str = "both",
     options: ContinuationOptions | None = None,
     floquet: Mapping | None = None,
+    progress: bool | None = None,
 ) -> GaitFamily:
     """Follow the fixed point ``start`` as ``parameter`` moves inside ``stop = (lo, hi)``.
 
-    ``parameter`` is a model parameter or a key of ``fix``; ``direction`` +1 starts
-    towards larger values; ``floquet`` holds keyword arguments of
-    :func:`~eigengait.orbits.floquet.floquet_multipliers` (``symmetries``, ``families``).
+    ``parameter`` is a model parameter or a key of ``fix``; ``direction``: ``"both"`` (the
+    default) continues towards smaller and larger values from the start and joins the
+    branches (:func:`join_families`; the status and message are those of both), +1 only
+    towards larger values, -1 only towards smaller; ``floquet`` holds keyword arguments
+    of :func:`~eigengait.orbits.floquet.floquet_multipliers` (``symmetries``,
+    ``families``); ``progress``: a bar of the points (see :mod:`eigengait.progress`).
     """
+    if direction == "both":
+        kw = dict(fix=fix, free=free, options=options, floquet=floquet, progress=progress)
+        down = continue_gait_family(pmap, start, parameter, stop, direction=-1, **kw)
+        up = continue_gait_family(pmap, start, parameter, stop, direction=1, **kw)
+        joined = join_families(down, up)
+        return dataclasses.replace(
+            joined,
+            status=up.status if up.status == down.status else f"{down.status}/{up.status}",
+            message=f"down: {down.message or down.status}; up: {up.message or up.status}",
+        )
     opts = options or ContinuationOptions()
     lo, hi = sorted(map(float, stop))
     fix = dict(fix or {})
@@ -169,7 +185,7 @@ def continue_gait_family(
     if not on_fix and parameter not in names:
         raise unknown_name("parameter (or fix key)", parameter, [*names, *fix])
     if direction not in (1, -1):
-        raise ModelError(f"direction must be +1 or -1, got {direction}")
+        raise ModelError(f"direction must be 'both', +1 or -1, got {direction!r}")
     fixes = FixConditions(pmap, fix)
     nz, idx = pmap.nz, [names.index(f) for f in free]
     kfix = list(fixes.names).index(parameter) if on_fix else -1
@@ -228,7 +244,9 @@ def continue_gait_family(
     t = tangent(J, None)
     points = [(w.copy(), jac, t.copy())]
     h, status, message, n_eval = opts.step, "max_points", "", 1
+    pbar = bar(progress, total=opts.max_points, desc=f"family in {parameter}", unit="point")
     while len(points) < opts.max_points:
+        pbar.update(len(points) - pbar.n)
         w_prev, _, t_prev = points[-1]
         ok, w_new, jac_new, J_new, iters = False, None, None, None, 0
         while not ok:
@@ -255,6 +273,7 @@ def continue_gait_family(
             break
     if status == "max_points":
         message = f"stopped after max_points = {opts.max_points} points"
+    pbar.close()
     return _family(pmap, points, params_of, parameter, fl_kw, status, message, n_eval)
 
 

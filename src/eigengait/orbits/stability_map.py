@@ -29,6 +29,7 @@ from eigengait.errors import ModelError, unknown_name
 from eigengait.orbits.floquet import classify, reduce_multipliers
 from eigengait.orbits.newton import FixConditions, NewtonOptions, initial_z
 from eigengait.orbits.poincare import PoincareMap
+from eigengait.progress import bar
 from eigengait.serialize import compact_repr
 
 #: Status codes of a grid point.
@@ -118,13 +119,15 @@ def stability_map(
     perturbation: float = 1e-4,
     conserved: Sequence[str] | None = None,
     margin: float = 1e-6,
+    progress: bool | None = None,
 ) -> StabilityMap:
     """Fixed points and their stability over the grid ``x[1] x y[1]``.
 
     ``x = ("k", values)``, ``y = ("alpha0", values)``: parameter names or keys of
     ``fix``; ``guess`` is the start of every point (reduced coordinates, a state mapping
     or a :class:`FixedPoint`); the other arguments as in
-    :func:`~eigengait.orbits.newton.find_fixed_point`.
+    :func:`~eigengait.orbits.newton.find_fixed_point`; ``progress``: a bar of the points
+    settled (see :mod:`eigengait.progress`).
     """
     opts = options or NewtonOptions()
     fix = dict(fix or {})
@@ -149,7 +152,8 @@ def stability_map(
         else:
             P[:, names.index(name)] = vals
     Z0 = np.tile(initial_z(pmap, guess), (n, 1))
-    Z, A, T, status, stats = _batched_newton(pmap, fixes, Z0, P, V, opts)
+    with bar(progress, total=n, desc="stability map: Newton", unit="point") as pbar:
+        Z, A, T, status, stats = _batched_newton(pmap, fixes, Z0, P, V, opts, pbar)
     m, mus, rho, stable = _multipliers(pmap, fixes, Z, P, A, status, conserved, margin)
     attracts = np.zeros(n, dtype=bool)
     if forward_steps > 0:
@@ -189,7 +193,7 @@ def _embed_rows(pmap, Z, P):
     return B
 
 
-def _batched_newton(pmap, fixes, Z, P, V, opts):
+def _batched_newton(pmap, fixes, Z, P, V, opts, pbar=None):
     n, nz = Z.shape
     status = np.full(n, NOT_CONVERGED)
     A = np.full((n, nz, nz), np.nan)
@@ -199,6 +203,8 @@ def _batched_newton(pmap, fixes, Z, P, V, opts):
     stats = {"iterations": 0, "jacobian_evaluations": 0, "map_evaluations": 0}
     for _ in range(opts.max_iter + 1):
         idx = np.flatnonzero(active)
+        if pbar is not None:
+            pbar.update(int(n - idx.size - pbar.n))
         if idx.size == 0:
             break
         stats["iterations"] += 1

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import casadi as ca
 
+from eigengait.progress import notice
+
 CFLAGS = ("-O2", "-fPIC", "-shared")
 
 
@@ -51,6 +53,7 @@ def compile_function(
         folder = directory or cache_dir()
         lib = folder / f"{fn.name()}_{key}.so"
         if not lib.exists():
+            notice(f"compiling {fn.name()} to C ({compiler} -O2; cached afterwards in {folder})")
             _build(fn, lib, compiler)
         return ca.external(fn.name(), str(lib))
     except Exception as err:

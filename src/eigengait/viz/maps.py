@@ -33,7 +33,11 @@ def plot_metric_map(
     fig, ax = plt.subplots(figsize=(6.0, 4.6))
     vals = np.clip(dataset[metric].values, 0.0, vmax)
     mesh = ax.pcolormesh(x, y, vals, shading="nearest", cmap="viridis")
-    fig.colorbar(mesh, ax=ax, label=f"{metric} (clipped at {vmax:g}; blank: no gait)")
+    fig.colorbar(
+        mesh,
+        ax=ax,
+        label=f"{metric} (clipped at {vmax:g}; blank: no fixed point found from the guess)",
+    )
     if mark is not None:
         yy, xx = np.nonzero(dataset[mark].values == 1)
         ax.scatter(x[xx], y[yy], s=14, facecolors="none", edgecolors="w", label=mark)

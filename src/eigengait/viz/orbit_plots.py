@@ -127,8 +127,9 @@ def plot_stability_map(
     y_label: str | None = None,
 ) -> Figure:
     """Spectral radius of the non-trivial multipliers over the grid (log colour scale,
-    capped at 10), the stable region (radius < 1) outlined, no fixed point in grey, and
-    crosses where the forward simulation disagrees with the Floquet verdict."""
+    capped at 10), the stable region (radius < 1) outlined, grey where Newton from the
+    guess did not converge (a gait may still exist there), and crosses where the forward
+    simulation disagrees with the Floquet verdict."""
     X = smap.x_values * x_scale
     Y = smap.y_values * y_scale
     fig = new_figure(6.4, 5.0)
@@ -157,12 +158,12 @@ def plot_stability_map(
         yy, xx = np.nonzero(bad)
         ax.plot(X[xx], Y[yy], "kx", ms=4, label="forward simulation disagrees")
         ax.set_title(
-            f"stable region (black line); grey: no fixed point; forward check "
+            f"stable region (black line); grey: Newton from the guess failed; forward check "
             f"{smap.forward_steps} strides, agreement {smap.agreement():.3f}",
             fontsize=8,
         )
     else:
-        ax.set_title("stable region (black line); grey: no fixed point", fontsize=9)
+        ax.set_title("stable region (black line); grey: Newton from the guess failed", fontsize=9)
     ax.set_xlabel(x_label or smap.x_name)
     ax.set_ylabel(y_label or smap.y_name)
     fig.tight_layout()

@@ -72,7 +72,7 @@ def compass_gait(out: Path) -> tuple[Rows, Figures]:
     fl = floquet_multipliers(cg, fps[-0.1])
     mu = ", ".join(f"{m.real:.4f}" if abs(m.imag) < 1e-12 else f"{m:.4f}" for m in fl.nontrivial)
     opts = ContinuationOptions(step=0.05, max_step=0.3)
-    up = continue_gait_family(cg, fps[-0.1], "phid", (-0.3, 0.1), options=opts)
+    up = continue_gait_family(cg, fps[-0.1], "phid", (-0.3, 0.1), direction=1, options=opts)
     down = continue_gait_family(cg, fps[-0.1], "phid", (-0.3, 0.1), direction=-1, options=opts)
     fam = join_families(down, up)
     fig = "compass-gait-retraction.png"

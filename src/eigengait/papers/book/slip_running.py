@@ -47,7 +47,7 @@ def slip_family(out: Path, *, forward_steps: int = 40) -> tuple[Rows, Figures]:
     fix = {"energy": E0}
     fp = find_fixed_point(pm, fix=fix)
     lo, hi = np.radians(60.0), np.radians(75.0)
-    up = continue_gait_family(pm, fp, "alpha0", (lo, hi), fix=fix)
+    up = continue_gait_family(pm, fp, "alpha0", (lo, hi), fix=fix, direction=1)
     down = continue_gait_family(pm, fp, "alpha0", (lo, hi), fix=fix, direction=-1)
     fam = join_families(down, up)
     fig = "slip-alpha0-family.png"
