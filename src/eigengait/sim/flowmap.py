@@ -97,6 +97,15 @@ class FlowMap:
         self.max_events = max_events
         self.options = options or SimOptions()
         self.compiled = compile
+        self._heyoka = None
+        if self.options.backend == "heyoka":  # no CasADi Function (symbolic is None)
+            from eigengait.sim.heyoka_api import HeyokaFlow
+
+            self._heyoka = HeyokaFlow(
+                system, self.mode, self.stop, until, self.horizon, max_events, self.options
+            )
+            self.symbolic = self.function = None
+            return
         self.symbolic = self._build()
         self.function = compile_function(self.symbolic) if compile else self.symbolic
 
@@ -188,6 +197,13 @@ class FlowMap:
 
     def __call__(self, x0, p=None, u=None, *, throw: bool = True) -> FlowMapResult:
         x0, p, u = self._args(x0, p, u)
+        if self._heyoka is not None:
+            r = self._heyoka.run(x0, p, u)
+            ok = self._heyoka.reached(r)
+            self._check(ok, throw)
+            ev = np.array([e[0] for e in r.events], dtype=int)
+            te = np.array([e[1] for e in r.events])
+            return FlowMapResult(r.x, r.t, ev, te, ok)
         xf, tf, ev, te, reached = (np.array(v, dtype=float) for v in self.function(x0, p, u))
         ok = bool(reached.item() > 0.5)
         self._check(ok, throw)
@@ -195,9 +211,18 @@ class FlowMap:
         taken = ev >= 0
         return FlowMapResult(xf.ravel(), float(tf.item()), ev[taken], te.ravel()[taken], ok)
 
-    def jacobian(self, x0, p=None, u=None, *, throw: bool = True):
-        """Exact ``(xf, tf, dxf_dx0, dxf_dp, dtf_dx0, dtf_dp)``."""
+    def jacobian(self, x0, p=None, u=None, *, throw: bool = True, wrt_params: bool = True):
+        """Exact ``(xf, tf, dxf_dx0, dxf_dp, dtf_dx0, dtf_dp)``. On the heyoka backend
+        ``wrt_params=False`` integrates the variational equations of the state only
+        (about half the work; ``dxf_dp``, ``dtf_dp`` are then empty)."""
         x0, p, u = self._args(x0, p, u)
+        if self._heyoka is not None:
+            r = self._heyoka.run(x0, p, u, sensitivities=True, wrt_params=wrt_params)
+            self._check(self._heyoka.reached(r), throw)
+            nx, J, Jt = self.system.nx, r.Jx, r.Jt
+            if self.until is None:
+                Jt = np.zeros_like(Jt)
+            return r.x, r.t, J[:, :nx], J[:, nx:], Jt[:nx], Jt[nx:]
         out = [np.array(v, dtype=float) for v in self.jacobian_function(x0, p, u)]
         self._check(bool(out[6].item() > 0.5), throw)
         return (
@@ -234,10 +259,13 @@ class FlowMap:
         for name, arr in (("X0", X0), ("P", P), ("U", U)):
             if not np.all(np.isfinite(arr)):
                 raise ModelError(f"{name} contains NaN or infinite values")
-        out = self.batched(n)(X0.T, P.T, U.T)
-        XF = np.array(out[0], dtype=float).T
-        TF = np.array(out[1], dtype=float).ravel()
-        reached = np.array(out[4], dtype=float).ravel() > 0.5
+        if self._heyoka is not None:
+            XF, TF, reached = self._heyoka.batch(X0, P, U)
+        else:
+            out = self.batched(n)(X0.T, P.T, U.T)
+            XF = np.array(out[0], dtype=float).T
+            TF = np.array(out[1], dtype=float).ravel()
+            reached = np.array(out[4], dtype=float).ravel() > 0.5
         if throw and not reached.all():
             bad = np.flatnonzero(~reached)
             raise SimulationError(

@@ -39,6 +39,7 @@ from eigengait.model.hybrid import HybridSystem
 
 Method = Literal["erk", "rosenbrock"]
 _METHODS = ("erk", "rosenbrock")
+_BACKENDS = ("casadi", "heyoka")
 
 
 @dataclass(frozen=True)
@@ -77,6 +78,13 @@ class SimOptions:
         run's horizon, so every physical step is at most ``max_step``.
     max_num_steps:
         Step limit of one segment (stiff compliant contacts need many steps).
+    backend:
+        ``"casadi"`` (CasADi event-aware integrators, differentiable inside CasADi graphs;
+        the OCP layer needs it) or ``"heyoka"`` (heyoka's Taylor method with terminal
+        events, :mod:`eigengait.sim.heyoka_backend`: near-limit speed at tight
+        tolerances; ``method``, ``event_tol`` and ``max_step`` do not apply, its single
+        tolerance is ``min(rtol, atol)``). Used by :func:`~eigengait.sim.simulate`,
+        :class:`~eigengait.sim.FlowMap` and :class:`~eigengait.orbits.PoincareMap`.
     compile:
         Let :func:`~eigengait.sim.simulate` run the segment integrators as compiled C
         (:func:`~eigengait.sim.codegen.compile_function`: gcc, cached on disk, so a model
@@ -98,8 +106,13 @@ class SimOptions:
     samples: int = 40
     dense_dt: float | None = 0.01
     compile: bool = False
+    backend: str = "casadi"
 
     def __post_init__(self) -> None:
+        if self.backend not in _BACKENDS:
+            raise ModelError(
+                f"unknown simulation backend {self.backend!r}; valid: {', '.join(_BACKENDS)}"
+            )
         if self.method not in _METHODS:
             raise ModelError(
                 f"unknown integrator method {self.method!r}; valid: {', '.join(_METHODS)}"

@@ -154,6 +154,10 @@ def simulate(
     """
     opts = options or SimOptions()
     x0, p, u, mode, horizon = resolve_run(system, init, params, inputs, mode, t_final, until, t_max)
+    if opts.backend == "heyoka":
+        from eigengait.sim.heyoka_api import simulate_heyoka
+
+        return simulate_heyoka(system, x0, p, u, mode, horizon, until, opts, sensitivities, dense)
     stop = set(system.events_named(until)) if until is not None else set()
     step_horizon = horizon if opts.max_step is not None else None  # segment cache key
     t, x = 0.0, x0.copy()

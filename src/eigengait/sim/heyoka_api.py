@@ -1,0 +1,144 @@
+"""The heyoka backend behind the public simulation API.
+
+* :func:`simulate_heyoka`: what :func:`eigengait.sim.simulate` runs for
+  ``SimOptions(backend="heyoka")``: the same :class:`~eigengait.sim.trajectory.Trajectory`
+  (event log, dense samples from heyoka's continuous output, exact sensitivities);
+* :class:`HeyokaFlow`: the hybrid flow map of :class:`eigengait.sim.FlowMap` (single run,
+  exact Jacobian, batches through SIMD batch integrators).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from eigengait.errors import SimulationError
+from eigengait.model.hybrid import HybridSystem
+from eigengait.sim import heyoka_backend as hb
+from eigengait.sim.heyoka_batch import run_batch
+from eigengait.sim.trajectory import Event, Sensitivities, Trajectory
+
+
+def simulate_heyoka(
+    system: HybridSystem, x0, p, u, mode, horizon, until, opts, sensitivities, dense
+) -> Trajectory:
+    """A run of :func:`eigengait.sim.simulate` on heyoka (arguments already resolved)."""
+    c = hb.compiled(system, hb.tolerance(opts))
+    stop = frozenset(system.events_named(until)) if until is not None else frozenset()
+    r = hb.run(
+        c,
+        x0,
+        p,
+        u,
+        mode,
+        horizon,
+        stop,
+        opts.max_events,
+        sensitivities=sensitivities,
+        dense=dense,
+        max_steps=opts.max_num_steps,
+    )
+    sens = None
+    if sensitivities and r.Jx is not None:
+        nx = system.nx
+        E = np.array(r.event_jt).reshape(len(r.event_jt), nx + system.np)
+        tf = r.Jt if until is not None else np.zeros(nx + system.np)
+        sens = Sensitivities(r.Jx[:, :nx], r.Jx[:, nx:], tf[:nx], tf[nx:], E[:, :nx], E[:, nx:])
+    status = r.status if r.status in ("event", "terminated") else "t_final"
+    traj = _trajectory(system, r, p, u, x0, status, opts, dense, sens)
+    if r.status in ("t_final", "event", "terminated") and not (
+        r.status == "t_final" and until is not None
+    ):
+        return traj
+    hb.raise_for(r, system, until, horizon, partial=traj)
+    raise SimulationError(f"{system.name}: run ended with {r.status}", status=r.status)
+
+
+def _trajectory(system, r: hb.Run, p, u, x0, status, opts, dense, sens) -> Trajectory:
+    ts, xs, ms = [], [], []
+    for k, (mode, t0, xstart, dt, xend, c_out) in enumerate(r.segments):
+        ts.append(t0)
+        xs.append(np.asarray(xstart, dtype=float))
+        ms.append(mode)
+        if dense and dt > 0 and c_out is not None:
+            per = None if opts.dense_dt is None else opts.samples * opts.dense_dt
+            chunks = 1 if per is None else max(1, math.ceil(dt / per))
+            n = chunks * opts.samples
+            tt = t0 + dt * np.arange(1, n) / n
+            X = np.atleast_2d(c_out(tt))[:, : system.nx]
+            ts.extend(tt)
+            xs.extend(X)
+            ms.extend([mode] * len(tt))
+        if k < len(r.events):  # pre-event sample closes the segment
+            ts.append(t0 + dt)
+            xs.append(xend)
+            ms.append(mode)
+    ts.append(r.t)
+    xs.append(np.asarray(r.x, dtype=float))
+    ms.append(r.mode)
+    events = tuple(
+        Event(system.transitions[i].name, te, src, system.transitions[i].target, i)
+        for i, te, src in r.events
+    )
+    return Trajectory(
+        system=system,
+        t=np.array(ts),
+        x=np.array(xs).reshape(len(ts), system.nx),
+        mode=tuple(ms),
+        events=events,
+        params=p,
+        inputs=u,
+        x0=x0,
+        final_state=np.asarray(r.x, dtype=float),
+        t_final=float(r.t),
+        final_mode=r.mode,
+        status=status,
+        sensitivities=sens,
+        stats={"segments": len(r.segments), "events": len(r.events), "steps": r.steps},
+    )
+
+
+class HeyokaFlow:
+    """The flow map ``x0 -> x(until or t_final)`` on heyoka (used by
+    :class:`eigengait.sim.FlowMap` for ``SimOptions(backend="heyoka")``)."""
+
+    def __init__(self, system, mode, stop, until, horizon, max_events, opts) -> None:
+        self.system, self.mode, self.until = system, mode, until
+        self.stop = frozenset(stop)
+        self.horizon, self.max_events, self.opts = horizon, max_events, opts
+        self.compiled = hb.compiled(system, hb.tolerance(opts))
+
+    def run(self, x0, p, u, *, sensitivities=False, wrt_params=True) -> hb.Run:
+        return hb.run(
+            self.compiled,
+            x0,
+            p,
+            u,
+            self.mode,
+            self.horizon,
+            self.stop,
+            self.max_events + 1,
+            sensitivities=sensitivities,
+            wrt_params=wrt_params,
+            max_steps=self.opts.max_num_steps,
+        )
+
+    def reached(self, r: hb.Run) -> bool:
+        if self.until is not None:
+            return r.status == "event"
+        return r.status == "t_final"
+
+    def batch(self, X0, P, U):
+        """``(XF (N, nx), TF (N,), reached (N,))`` through the SIMD batch integrators."""
+        return run_batch(
+            self.compiled,
+            X0,
+            np.hstack([P, U]),
+            self.mode,
+            self.horizon,
+            self.stop,
+            self.max_events + 1,
+            until=self.until is not None,
+            max_steps=self.opts.max_num_steps,
+        )

@@ -1,0 +1,327 @@
+"""The heyoka backend: every mode integrated by heyoka's Taylor method (LLVM JIT).
+
+The model's expressions are lowered once (:mod:`eigengait.sim.heyoka_lowering`); per mode
+this module compiles, on first use and cached afterwards (in the process),
+
+* a scalar ``taylor_adaptive`` integrator whose terminal events are the mode's guards
+  (written as positive-to-negative crossings, ``event_direction.negative``),
+* the same on the variational system (``var_ode_sys``, first order, with respect to the
+  state and the parameters) for exact sensitivities,
+* a SIMD ``taylor_adaptive_batch`` integrator (batch size ``heyoka.recommended_simd_size``,
+  independent of how many runs a batch holds, so a new batch size never recompiles),
+
+and per transition a heyoka ``cfunc`` for the reset and one for everything the chain rule
+needs at the event (the flows before and after, the guard gradient, the reset Jacobians).
+Parameters and inputs are heyoka runtime parameters: changing them never recompiles.
+
+Sensitivities through events (spec M2, the book's chapter on monodromy matrices): the
+variational equations give the fixed-time sensitivity ``S = dx(t)/dtheta``,
+``theta = (x0, p)``. At an event with indicator ``g``, the event-time derivative is
+``dte = -(g_x S + g_p dp) / (g_t + g_x f-)``, the total pre-event derivative
+``S + f- dte``, and after the reset ``r`` the state derivative is
+``R_x (S + f- dte) + R_p dp + R_t dte``; the next mode starts its variational state at
+that value minus ``f+ dte`` (the fixed-time form). This is the saltation matrix, written
+with the symbolic Jacobians of guard and reset.
+
+Guards that sit at zero when a mode starts (a section that has just fired, a Poincare map
+starting on its section) would fire again at once; like the CasADi backend's arming
+threshold, a firing within ``1e-12 (1 + |t|)`` s of the segment start is skipped (the
+event is then in heyoka's cooldown and the integration continues).
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from dataclasses import dataclass, field
+
+import casadi as ca
+import heyoka as hy
+import numpy as np
+
+from eigengait.errors import SimulationError
+from eigengait.model.hybrid import HybridSystem
+from eigengait.sim.heyoka_lowering import lowered, python_function
+
+_NEG = hy.event_direction.negative
+_TIME_LIMIT = hy.taylor_outcome.time_limit
+_SUCCESS = hy.taylor_outcome.success
+SKIP = 1e-12  # a firing this close to the segment start is the guard the mode starts on
+
+
+def _notice(what: str) -> None:
+    print(f"eigengait: compiling heyoka {what} (cached afterwards)", file=sys.stderr, flush=True)
+
+
+@dataclass(eq=False)
+class Compiled:
+    """heyoka integrators and compiled functions of one system at one tolerance."""
+
+    system: HybridSystem
+    tol: float
+    batch_size: int = field(default_factory=hy.recommended_simd_size)
+
+    def __post_init__(self) -> None:
+        self.low = lowered(self.system)
+        self.npar = self.system.np + self.system.nu
+        self.own = {
+            m: [i for i, tr in enumerate(self.system.transitions) if tr.source == m]
+            for m in self.system.mode_names
+        }
+        self._cache: dict = {}
+
+    def _sys(self, mode):
+        return list(zip(self.low.variables, self.low.flows[mode], strict=True))
+
+    def _events(self, mode, kind=hy.t_event):
+        return [kind(self.low.indicators[i], direction=_NEG) for i in self.own[mode]]
+
+    def _get(self, key, build):
+        if key not in self._cache:
+            self._cache[key] = build()
+        return self._cache[key]
+
+    def scalar(self, mode: str):
+        def build():
+            _notice(f"integrator {self.system.name}/{mode}")
+            return hy.taylor_adaptive(
+                self._sys(mode),
+                np.zeros(self.system.nx),
+                pars=np.zeros(self.npar),
+                t_events=self._events(mode),
+                tol=self.tol,
+                compact_mode=self._compact(),
+            )
+
+        return self._get(("scalar", mode), build)
+
+    def variational(self, mode: str, wrt_params: bool = True):
+        """The variational integrator of ``mode`` with respect to the state and (with
+        ``wrt_params``) the parameters."""
+
+        def build():
+            what = "state and parameters" if wrt_params else "state"
+            _notice(f"variational integrator {self.system.name}/{mode} (w.r.t. {what})")
+            npv = self.system.np if wrt_params else 0
+            args = [*self.low.variables, *[hy.par[j] for j in range(npv)]]
+            vsys = hy.var_ode_sys(self._sys(mode), args, order=1)
+            return hy.taylor_adaptive(
+                vsys,
+                np.zeros(self.system.nx),
+                pars=np.zeros(self.npar),
+                t_events=self._events(mode),
+                tol=self.tol,
+                compact_mode=self._compact(),
+            )
+
+        return self._get(("var", mode, wrt_params), build)
+
+    def batch(self, mode: str):
+        def build():
+            _notice(f"batch integrator {self.system.name}/{mode} (x{self.batch_size})")
+            B = self.batch_size
+            return hy.taylor_adaptive_batch(
+                self._sys(mode),
+                np.zeros((self.system.nx, B)),
+                pars=np.zeros((self.npar, B)),
+                t_events=self._events(mode, hy.t_event_batch),
+                tol=self.tol,
+                compact_mode=self._compact(),
+            )
+
+        return self._get(("batch", mode), build)
+
+    def reset(self, index: int):
+        """``r(t, x-, pars) -> x+`` of transition ``index`` (plain Python, lowered)."""
+        tr = self.system.transitions[index]
+        return self._get(("reset", index), lambda: self._python(tr.reset))
+
+    def event_terms(self, index: int):
+        """``(t, x-, pars) ->`` the concatenation of ``(f-, g_x, g_p, g_t, r, R_x, R_p,
+        R_t, f+)`` at the pre-event state of transition ``index`` (``f+`` the target
+        mode's flow at the reset state; matrices row-major)."""
+
+        def build():
+            s = self.system
+            tr = s.transitions[index]
+            g = tr.indicator
+            f_tgt = (
+                ca.substitute(s.modes[tr.target].flow, s.x, tr.reset)
+                if tr.target is not None
+                else ca.SX.zeros(s.nx)
+            )
+            terms = [
+                s.modes[tr.source].flow,
+                ca.jacobian(g, s.x).T,
+                ca.jacobian(g, s.p).T,
+                ca.jacobian(g, s.t),
+                tr.reset,
+                ca.vec(ca.jacobian(tr.reset, s.x).T),
+                ca.vec(ca.jacobian(tr.reset, s.p).T),
+                ca.jacobian(tr.reset, s.t),
+                f_tgt,
+            ]
+            return self._python(ca.vertcat(*[ca.vec(v) for v in terms]))
+
+        return self._get(("terms", index), build)
+
+    def _python(self, expr: ca.SX):
+        s = self.system
+        fn = ca.Function("f", [s.t, s.x, ca.vertcat(s.p, s.u)], [ca.densify(expr)])
+        f = python_function(fn)
+        return lambda t, x, pars: np.array(f([t], x, pars))
+
+    def _compact(self) -> bool:
+        return self.system.nx > 8
+
+
+@functools.lru_cache(maxsize=64)
+def compiled(system: HybridSystem, tol: float) -> Compiled:
+    """The (cached) heyoka form of ``system`` at tolerance ``tol``."""
+    return Compiled(system, tol)
+
+
+def tolerance(opts) -> float:
+    """heyoka's single tolerance (relative and absolute) from ``SimOptions``."""
+    return float(min(opts.rtol, opts.atol))
+
+
+@dataclass
+class Run:
+    """Raw result of one hybrid run (converted to a Trajectory or FlowMapResult)."""
+
+    x: np.ndarray
+    t: float
+    mode: str
+    status: str
+    events: list = field(default_factory=list)  # (global index, time, source mode)
+    segments: list = field(default_factory=list)  # (mode, t0, x0, dt, pre-event x, c_out)
+    steps: int = 0
+    Jx: np.ndarray | None = None  # d x / d theta (nx, nx + np)
+    Jt: np.ndarray | None = None  # d t / d theta
+    event_jt: list = field(default_factory=list)
+    message: str = ""
+
+
+def run(
+    c: Compiled,
+    x0: np.ndarray,
+    p: np.ndarray,
+    u: np.ndarray,
+    mode: str,
+    horizon: float,
+    stop: frozenset | set | tuple,
+    max_events: int,
+    *,
+    sensitivities: bool = False,
+    wrt_params: bool = True,
+    dense: bool = False,
+    max_steps: int = 100_000,
+    t0: float = 0.0,
+) -> Run:
+    """One hybrid run from ``(t0, x0)`` in ``mode`` until ``horizon`` (absolute time), a
+    ``stop`` event (post-reset end state), a terminal transition or ``max_events`` events
+    (status ``"zeno"``). Never raises on numerical failure: the status says what ended it.
+    """
+    s = c.system
+    nx, npp = s.nx, s.np
+    pars = np.concatenate([p, u])
+    t, x = float(t0), np.asarray(x0, dtype=float).copy()
+    out = Run(x, t, mode, "t_final")
+    if sensitivities:  # theta = (x0, p), or x0 alone without wrt_params
+        ntheta = nx + (npp if wrt_params else 0)
+        Jx = np.eye(nx, ntheta)
+        Jt = np.zeros(ntheta)
+        dp = np.eye(npp, ntheta, nx)
+        f_start = np.zeros(nx)
+    while True:
+        ta = c.variational(mode, wrt_params) if sensitivities else c.scalar(mode)
+        ta.time = t
+        ta.state[:nx] = x
+        if sensitivities:
+            ta.state[nx:] = (Jx - np.outer(f_start, Jt)).ravel()
+        ta.pars[:] = pars
+        ta.reset_cooldowns()
+        while True:
+            res = ta.propagate_until(horizon, max_steps=max_steps, c_output=dense)
+            oc = res[0]
+            out.steps += res[3]
+            ev = -int(oc.value) - 1 if int(oc.value) < 0 and int(oc.value) > -(2**31) else -1
+            if ev >= 0 and ta.time - t <= SKIP * (1.0 + abs(t)):
+                continue  # the guard this mode starts on (now in cooldown)
+            break
+        xe = ta.state[:nx].copy()
+        te = float(ta.time)
+        out.segments.append((mode, t, x, te - t, xe, res[4] if dense else None))
+        if ev < 0:
+            out.x, out.t, out.mode = xe, te, mode
+            if sensitivities:
+                out.Jx, out.Jt = ta.state[nx:].reshape(nx, ntheta).copy(), np.zeros_like(Jt)
+            if oc == _TIME_LIMIT:
+                out.status = "t_final"
+            elif oc == hy.taylor_outcome.err_nf_state or not np.all(np.isfinite(xe)):
+                out.status = "non_finite"
+            else:
+                out.status = "integrator_failed"
+                out.message = f"heyoka stopped with {oc} after {res[3]} steps"
+            return out
+        gi = c.own[mode][ev]
+        tr = s.transitions[gi]
+        if sensitivities:
+            terms = c.event_terms(gi)(te, xe, pars)
+            f_pre, gx, gp, gt, xp, Rx, Rp, Rt, f_start = _split(terms, nx, npp)
+            S = ta.state[nx:].reshape(nx, ntheta)
+            dte = -(gx @ S + gp @ dp) / (gt + gx @ f_pre)
+            Jx = Rx @ (S + np.outer(f_pre, dte)) + Rp @ dp + np.outer(Rt, dte)
+            Jt = dte
+            out.event_jt.append(dte)
+            x = xp
+        else:
+            x = c.reset(gi)(te, xe, pars)
+        t = te
+        out.events.append((gi, te, mode))
+        if gi in stop or tr.target is None:
+            out.status = "event" if gi in stop else "terminated"
+            out.mode = tr.target or mode
+            break
+        mode = tr.target
+        if len(out.events) >= max_events:
+            out.status = "zeno"
+            break
+    out.x, out.t = x, t
+    out.mode = mode if out.status == "zeno" else out.mode
+    if sensitivities:
+        out.Jx, out.Jt = Jx, Jt
+    return out
+
+
+def _split(v, nx, npp):
+    sizes = [nx, nx, npp, 1, nx, nx * nx, nx * npp, nx, nx]
+    parts = np.split(np.asarray(v), np.cumsum(sizes)[:-1])
+    f_pre, gx, gp, gt, xp, Rx, Rp, Rt, f_post = parts
+    return f_pre, gx, gp, gt[0], xp, Rx.reshape(nx, nx), Rp.reshape(nx, npp), Rt, f_post
+
+
+def raise_for(run_: Run, system: HybridSystem, until, horizon, partial=None) -> None:
+    """The SimulationError of a run that did not end as asked (shared by the APIs)."""
+    st = run_.status
+    if st == "non_finite":
+        msg = f"the state became non-finite in mode {run_.segments[-1][0]!r} near t={run_.t:.6g}"
+    elif st == "integrator_failed":
+        msg = f"the heyoka integrator failed in mode {run_.segments[-1][0]!r} ({run_.message})"
+    elif st == "zeno":
+        names = [system.transitions[e[0]].name for e in run_.events[-3:]]
+        msg = (
+            f"more than max_events={len(run_.events)} events before t={run_.t:.6g} s (Zeno "
+            f"behaviour: events accumulate); last events {names}. Raise SimOptions.max_events "
+            f"if this is intended."
+        )
+    elif st == "t_final" and until is not None:
+        st = "event_not_reached"
+        msg = (
+            f"event {until!r} was not reached before t_max={horizon:g} s (ended in mode "
+            f"{run_.mode!r}); raise t_max or check the initial state"
+        )
+    else:
+        return
+    raise SimulationError(f"{system.name}: {msg}", status=st, partial=partial)

@@ -1,0 +1,120 @@
+"""Many hybrid runs at once on heyoka's SIMD batch integrators.
+
+Every run ("lane") carries its own state, time, mode and parameters. A round takes, for
+each mode, the lanes currently in it in chunks of the integrator's batch size (the SIMD
+width, fixed at compilation, so any number of runs uses the same compiled code) and
+propagates each chunk until every lane has hit one of the mode's guards or the horizon;
+heyoka stops each lane at its own terminal event. The resets of the lanes that fired are
+then applied and their next modes set, and the next round starts, until every lane has
+ended (its ``until`` event, the horizon, a terminal transition or the event limit).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from eigengait.sim import heyoka_backend as hb
+
+
+def run_batch(
+    c: hb.Compiled,
+    X0: np.ndarray,
+    PU: np.ndarray,
+    mode: str,
+    horizon: float,
+    stop: frozenset,
+    max_events: int,
+    *,
+    until: bool,
+    max_steps: int = 100_000,
+):
+    """``(XF (N, nx), TF (N,), reached (N,))`` of runs from the rows of ``X0`` with the
+    rows of ``PU`` (parameters then inputs). ``until``: a run is reached when it stopped
+    at a ``stop`` event (else when it reached the horizon)."""
+    s = c.system
+    n = X0.shape[0]
+    names = s.mode_names
+    X = np.array(X0, dtype=float, copy=True)
+    T = np.zeros(n)
+    M = np.full(n, names.index(mode))
+    count = np.zeros(n, dtype=int)
+    active = np.ones(n, dtype=bool)
+    reached = np.zeros(n, dtype=bool)
+    B = c.batch_size
+    target = np.array(  # next mode index; -1: the run ends there
+        [
+            -1 if (tr.target is None or i in stop) else names.index(tr.target)
+            for i, tr in enumerate(s.transitions)
+        ]
+    )
+    while active.any():
+        fired = np.full(n, -1)
+        for m, name in enumerate(names):
+            lanes = np.flatnonzero(active & (m == M))
+            if lanes.size == 0:
+                continue
+            own = np.array(c.own[name] or [-1])
+            ta = c.batch(name)
+            for k in range(0, lanes.size, B):
+                idx = lanes[k : k + B]
+                ev, ok = _propagate(ta, X, T, PU, idx, horizon, max_steps, B)
+                fired[idx] = np.where(ev >= 0, own[np.maximum(ev, 0)], -1)
+                done = (ev < 0) & ok  # horizon reached
+                reached[idx[done]] = not until
+                active[idx[ev < 0]] = False
+        # resets and next modes of the lanes whose guard fired
+        for gi in np.unique(fired[fired >= 0]):
+            idx = np.flatnonzero(fired == gi)
+            reset = c.reset(int(gi))
+            for j in idx:
+                X[j] = reset(T[j], X[j], PU[j])
+            count[idx] += 1
+            nxt = target[gi]
+            if gi in stop:
+                reached[idx] = True
+            if nxt < 0:
+                active[idx] = False
+            else:
+                M[idx] = nxt
+                over = idx[count[idx] >= max_events]
+                active[over] = False
+    return X, T, reached
+
+
+def _propagate(ta, X, T, PU, idx, horizon, max_steps, B):
+    """Propagate lanes ``idx`` (at most ``B``) of one mode; pads the chunk with frozen
+    copies of its first lane. Returns the local event index per lane (-1: none) and
+    whether the lane ended well (horizon or event, not a failure)."""
+    m = idx.size
+    pad = np.concatenate([idx, np.full(B - m, idx[0])])
+    state, pars = ta.state, ta.pars
+    state[:, :] = X[pad].T
+    pars[:, :] = PU[pad].T
+    t0 = T[pad]
+    ta.set_time(t0)
+    ta.reset_cooldowns()
+    tf = np.full(B, horizon)
+    tf[m:] = t0[m:]
+    skip = hb.SKIP * (1.0 + np.abs(t0))
+    ev = np.full(B, -1)
+    ok = np.zeros(B, dtype=bool)
+    for _ in range(3):  # a lane that fired on the guard it starts on runs again
+        ta.propagate_until(tf, max_steps=max_steps)
+        again = False
+        times = ta.time
+        for j, res in enumerate(ta.propagate_res[:m]):
+            code = int(res[0].value)
+            if code < 0 and code > -(2**31):
+                if times[j] - t0[j] <= skip[j] and ev[j] == -1 and tf[j] > t0[j]:
+                    again = True
+                    continue
+                ev[j] = -code - 1
+                ok[j] = True
+            elif res[0] == hb._TIME_LIMIT:
+                ok[j] = True
+            tf[j] = times[j]  # freeze the lane
+        if not again:
+            break
+    X[idx] = state[:, :m].T
+    T[idx] = ta.time[:m]
+    return ev[:m], ok[:m]
