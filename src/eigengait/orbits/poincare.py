@@ -24,7 +24,7 @@ import numpy as np
 
 from eigengait.errors import ModelError, SimulationError, unknown_name
 from eigengait.model.hybrid import HybridSystem
-from eigengait.orbits import _functions
+from eigengait.orbits import _functions, _heyoka_functions
 from eigengait.orbits.results import OrbitError, Return, ReturnJacobian
 from eigengait.orbits.section import (
     Hyperplane,
@@ -113,6 +113,8 @@ class PoincareMap:
         )
         x_sec, counts = self._probe(x_guess)
         self.max_events = int(max_events) if max_events else max(counts) + 2
+        # the map's numerical functions: CasADi Functions, or their heyoka equivalents
+        self._fns = _heyoka_functions if self.options.backend == "heyoka" else _functions
         self.flowmap = FlowMap(
             sys_,
             until=event,
@@ -121,8 +123,8 @@ class PoincareMap:
             t_max=self.t_max,
             options=self.options,
         )
-        self._full = _functions.full_map(self)
-        DP, DPp = _functions.structural_jacobian(self, x_guess)
+        self._full = self._fns.full_map(self)
+        DP, DPp = self._fns.structural_jacobian(self, x_guess)
         names = sys_.state_names
         refs = [t.reference for t in self.translations]
         red = (
@@ -259,7 +261,7 @@ class PoincareMap:
 
     @functools.cached_property
     def _full_jac_fn(self) -> ca.Function:
-        return _functions.full_jacobian(self)
+        return self._fns.full_jacobian(self)
 
     def jacobian_fd(
         self, z, params=None, *, wrt: Sequence[str] = (), h: float = 1e-4
@@ -397,11 +399,11 @@ class PoincareMap:
 
     @functools.cached_property
     def _map_fn(self) -> ca.Function:
-        return _functions.return_map(self)
+        return self._fns.return_map(self)
 
     @functools.lru_cache(maxsize=2)  # noqa: B019 - a PoincareMap is long-lived
     def _jac_fn(self, with_params: bool) -> ca.Function:
-        return _functions.return_jacobian(self, with_params)
+        return self._fns.return_jacobian(self, with_params)
 
     @functools.lru_cache(maxsize=16)  # noqa: B019
     def _mapped(self, fn: ca.Function, n: int) -> ca.Function:

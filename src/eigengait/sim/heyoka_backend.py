@@ -87,7 +87,6 @@ class Compiled:
             return hy.taylor_adaptive(
                 self._sys(mode),
                 np.zeros(self.system.nx),
-                pars=np.zeros(self.npar),
                 t_events=self._events(mode),
                 tol=self.tol,
                 compact_mode=self._compact(),
@@ -108,7 +107,6 @@ class Compiled:
             return hy.taylor_adaptive(
                 vsys,
                 np.zeros(self.system.nx),
-                pars=np.zeros(self.npar),
                 t_events=self._events(mode),
                 tol=self.tol,
                 compact_mode=self._compact(),
@@ -123,7 +121,6 @@ class Compiled:
             return hy.taylor_adaptive_batch(
                 self._sys(mode),
                 np.zeros((self.system.nx, B)),
-                pars=np.zeros((self.npar, B)),
                 t_events=self._events(mode, hy.t_event_batch),
                 tol=self.tol,
                 compact_mode=self._compact(),
@@ -240,7 +237,8 @@ def run(
         ta.state[:nx] = x
         if sensitivities:
             ta.state[nx:] = (Jx - np.outer(f_start, Jt)).ravel()
-        ta.pars[:] = pars
+        tpars = ta.pars  # heyoka sizes it by the highest parameter the flow uses
+        tpars[:] = pars[: tpars.size]
         ta.reset_cooldowns()
         while True:
             res = ta.propagate_until(horizon, max_steps=max_steps, c_output=dense)

@@ -89,7 +89,7 @@ def _propagate(ta, X, T, PU, idx, horizon, max_steps, B):
     pad = np.concatenate([idx, np.full(B - m, idx[0])])
     state, pars = ta.state, ta.pars
     state[:, :] = X[pad].T
-    pars[:, :] = PU[pad].T
+    pars[:, :] = PU[pad][:, : pars.shape[0]].T
     t0 = T[pad]
     ta.set_time(t0)
     ta.reset_cooldowns()

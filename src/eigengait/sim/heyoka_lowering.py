@@ -212,9 +212,7 @@ class Lowered:
 @functools.lru_cache(maxsize=64)
 def lowered(system: HybridSystem) -> Lowered:
     """The heyoka form of ``system`` (cached per system)."""
-    variables = tuple(hy.make_vars(*[f"x{i}" for i in range(system.nx)]))
-    if system.nx == 1:
-        variables = (variables,) if not isinstance(variables, tuple) else variables
+    variables = tuple(hy.expression(f"x{i}") for i in range(system.nx))
     flows = {
         name: lower(system, ca.vertsplit(mode.flow), list(variables))
         for name, mode in system.modes.items()

@@ -1,0 +1,209 @@
+"""The heyoka backend: lowering, closed forms, cross-checks against the CasADi backend
+(1e-9 at tight tolerances), exact Jacobians against finite differences, batches against
+single runs, Poincare maps, bad input."""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from eigengait import robots
+from eigengait.errors import ModelError, SimulationError
+from eigengait.model import HybridSystemBuilder
+from eigengait.orbits import PoincareMap, find_fixed_point
+from eigengait.robots.bouncing_ball import analytic_bounces
+from eigengait.robots.jumping_leg import SCENARIOS as JUMP
+from eigengait.sim import FlowMap, SimOptions, simulate
+from eigengait.sim.heyoka_lowering import lower, lowered, python_function
+from helpers import assert_close_scaled, central_difference
+
+TIGHT = dict(rtol=1e-12, atol=1e-12)
+HY = SimOptions(backend="heyoka", **TIGHT)
+CA = SimOptions(**TIGHT)
+SLIP_START = {"y": 1.0, "vx": 5.0, "vy": -0.2}
+
+
+@pytest.fixture(scope="module")
+def slip():
+    return robots.get("slip")
+
+
+@pytest.mark.parametrize("name", ["slip", "two_segment_leg", "jumping_leg", "compass_gait"])
+def test_lowered_expressions_evaluate_like_casadi(name):
+    import heyoka as hy
+
+    s = robots.get(name)
+    low = lowered(s)
+    rng = np.random.default_rng(1)
+    x = s.state_vector() + 0.1 * rng.standard_normal(s.nx)
+    p, u, t = s.parameter_vector(), s.input_vector(), 0.3
+    pars = np.concatenate([p, u])
+    for mode in s.mode_names:
+        expected = np.array(s.flow_function(mode)(t, x, p, u)).ravel()
+        cf = hy.cfunc(low.flows[mode], list(low.variables))
+        used = max([int(str(q)[1:]) for q in hy.get_params(low.flows[mode])], default=-1) + 1
+        got = cf(x, pars=pars[:used], time=t)
+        assert_close_scaled(got, expected, 1e-13, f"{name}/{mode} flow")
+    for i, tr in enumerate(s.transitions):
+        fn = ca.Function("r", [s.t, s.x, ca.vertcat(s.p, s.u)], [ca.densify(tr.reset)])
+        got = python_function(fn)([t], x, pars)
+        assert_close_scaled(got, np.array(s.reset_function(i)(t, x, p, u)).ravel(), 1e-13, "reset")
+
+
+def test_an_operation_without_heyoka_counterpart_is_a_clear_error():
+    import heyoka as hy
+
+    b = HybridSystemBuilder("floor_model")
+    (z,) = b.states("z", defaults=(1.0,))
+    b.mode("only", flow=[ca.floor(z)])
+    s = b.build(initial_mode="only")
+    with pytest.raises(ModelError, match=r"'floor'.*backend='casadi'"):
+        lower(s, [s.modes["only"].flow[0]], [hy.make_vars("x0")])
+    with pytest.raises(ModelError, match="'floor'"):
+        simulate(s, t_final=1.0, options=HY)
+
+
+def test_unknown_backend_is_rejected_with_the_valid_names():
+    with pytest.raises(ModelError, match="casadi, heyoka"):
+        SimOptions(backend="julia")
+
+
+def test_bouncing_ball_closed_form_and_sensitivities_on_heyoka():
+    ball = robots.get("bouncing_ball")
+    z0, g, e = 1.3, 9.81, 0.7
+    traj = simulate(ball, {"z": z0}, params={"e": e}, t_final=2.0, sensitivities=True, options=HY)
+    exact = analytic_bounces(z0, g, e, len(traj.events))
+    assert len(traj.events) == 3
+    times = np.array([b["time"] for b in exact])
+    np.testing.assert_allclose(traj.event_times(), times, rtol=1e-12)
+    sens = traj.sensitivities
+    np.testing.assert_allclose(sens.event_time_dx0[:, 0], [b["dt_dz0"] for b in exact], rtol=1e-10)
+    np.testing.assert_allclose(
+        sens.event_time_dp[:, 1], [b["dt_de"] for b in exact], rtol=1e-10, atol=1e-12
+    )
+    tk, s = times[-1], 2.0 - times[-1]
+    v = e ** len(times) * math.sqrt(2 * g * z0)
+    np.testing.assert_allclose(traj.final_state, [v * s - g * s**2 / 2, v - g * s], rtol=1e-11)
+    assert tk < 2.0
+
+
+def test_slip_stride_matches_casadi_to_1e9_with_its_jacobian(slip):
+    th = simulate(slip, SLIP_START, until="apex", sensitivities=True, options=HY)
+    tc = simulate(slip, SLIP_START, until="apex", sensitivities=True, options=CA)
+    assert (
+        [e.name for e in th.events]
+        == [e.name for e in tc.events]
+        == [
+            "touchdown",
+            "liftoff",
+            "apex",
+        ]
+    )
+    assert th.status == tc.status == "event"
+    assert_close_scaled(th.final_state, tc.final_state, 1e-9, "apex state")
+    assert_close_scaled(th.event_times(), tc.event_times(), 1e-9, "event times")
+    a, b = th.sensitivities, tc.sensitivities
+    for field in ("dxf_dx0", "dxf_dp", "dtf_dx0", "dtf_dp", "event_time_dx0", "event_time_dp"):
+        assert_close_scaled(getattr(a, field), getattr(b, field), 1e-9, field)
+    # dense samples lie on the same trajectory (a conserved energy in every mode)
+    E = th.output("energy")
+    assert np.ptp(E) < 1e-8 * abs(E[0])
+
+
+def test_slip_flowmap_jacobian_matches_finite_differences(slip):
+    fm = FlowMap(slip, until="apex", options=HY)
+    x0 = slip.state_vector(SLIP_START)
+    p = slip.parameter_vector()
+    _, _, Jx, Jp, Tx, Tp = fm.jacobian(x0)
+
+    def f(x):
+        r = fm(x)
+        return np.concatenate([r.final_state, [r.t_final]])
+
+    fd = central_difference(f, x0, 1e-4)
+    assert_close_scaled(np.vstack([Jx, Tx]), fd, 1e-7, "d(xf, tf)/dx0 vs FD")
+    fdp = central_difference(
+        lambda q: np.concatenate([fm(x0, q).final_state, [fm(x0, q).t_final]]), p, 1e-4
+    )
+    assert_close_scaled(np.vstack([Jp, Tp]), fdp, 1e-6, "d(xf, tf)/dp vs FD")
+    # the state-only variational equations give the same x0 block
+    _, _, Jx0, Jp0, _, _ = fm.jacobian(x0, wrt_params=False)
+    assert_close_scaled(Jx0, Jx, 1e-11, "wrt x0 only")
+    assert Jp0.shape == (slip.nx, 0)
+
+
+def test_ten_strides_to_a_final_time_match_casadi(slip):
+    th = simulate(slip, SLIP_START, t_final=2.8, options=HY, dense=False)
+    tc = simulate(slip, SLIP_START, t_final=2.8, options=CA, dense=False)
+    assert len(th.events) == len(tc.events) >= 30
+    assert_close_scaled(th.event_times(), tc.event_times(), 1e-9, "event times")
+    assert_close_scaled(th.final_state, tc.final_state, 1e-9, "final state")
+
+
+def test_jumping_leg_impacts_match_casadi():
+    jump = robots.get("jumping_leg", ground="rigid")
+    spec = JUMP["rigid_drop"]
+    kw = dict(
+        params=spec["params"],
+        inputs=spec["inputs"],
+        mode=spec["mode"],
+        t_final=spec["t_final"],
+        dense=False,
+    )
+    th = simulate(jump, spec["init"], options=HY, **kw)
+    tc = simulate(jump, spec["init"], options=CA, **kw)
+    assert [e.name for e in th.events] == [e.name for e in tc.events]
+    assert len(th.events) >= 4
+    assert_close_scaled(th.event_times(), tc.event_times(), 1e-9, "impact times")
+    assert_close_scaled(th.final_state, tc.final_state, 1e-9, "final state")
+
+
+def test_batch_equals_single_runs_and_flags_falls(slip):
+    fm = FlowMap(slip, until="apex", options=HY)
+    x0 = slip.state_vector(SLIP_START)
+    X0 = np.tile(x0, (11, 1))
+    X0[:, 1] += np.linspace(-0.03, 0.03, 11)
+    X0[4, 1] = 0.5  # below the touchdown height: falls
+    P = np.tile(slip.parameter_vector(), (11, 1))
+    P[:, 1] *= np.linspace(0.9, 1.1, 11)  # per-run stiffness
+    XF, TF, ok = fm.batch(X0, P, throw=False)
+    assert not ok[4] and ok[np.arange(11) != 4].all()
+    for j in np.flatnonzero(ok):
+        r = fm(X0[j], P[j])
+        assert_close_scaled(XF[j], r.final_state, 1e-12, f"row {j}")
+        assert abs(TF[j] - r.t_final) < 1e-12
+    with pytest.raises(SimulationError, match="1 of 11 runs"):
+        fm.batch(X0, P)
+
+
+def test_poincare_map_on_heyoka_matches_casadi(slip):
+    kw = dict(guess={"y": 1.0, "vx": 5.0, "vy": 0.0})
+    ph = PoincareMap(slip, "apex", options=HY, **kw)
+    pc = PoincareMap(slip, "apex", options=CA, **kw)
+    assert ph.coordinates == pc.coordinates == ("y", "vx")
+    z = ph.reduce(ph.base)
+    jh, jc = ph.jacobian(z, wrt=("k", "alpha0")), pc.jacobian(z, wrt=("k", "alpha0"))
+    for field in ("z", "A", "dperiod_dz", "B", "dperiod_dp"):
+        assert_close_scaled(getattr(jh, field), getattr(jc, field), 1e-9, field)
+    Z = np.tile(z, (5, 1))
+    Z[:, 0] += np.linspace(-0.02, 0.02, 5)
+    bh, bc = ph.batch_jacobian(Z), pc.batch_jacobian(Z)
+    for k in (0, 1, 2, 3):
+        assert_close_scaled(bh[k], bc[k], 1e-9, f"batch_jacobian output {k}")
+    fp = find_fixed_point(ph)
+    assert fp.converged
+    assert_close_scaled(ph(fp.z), fp.z, 1e-10, "fixed point")
+
+
+def test_event_not_reached_and_zeno_are_reported_with_partial_runs(slip):
+    with pytest.raises(SimulationError, match="not reached") as err:
+        simulate(slip, {"y": 1.0, "vx": 5.0, "vy": -0.2}, until="apex", t_max=0.05, options=HY)
+    assert err.value.status == "event_not_reached"
+    ball = robots.get("bouncing_ball")
+    with pytest.raises(SimulationError, match="Zeno") as err:
+        simulate(ball, t_final=10.0, options=SimOptions(backend="heyoka", max_events=20))
+    assert err.value.status == "zeno"
+    assert len(err.value.partial.events) == 20
