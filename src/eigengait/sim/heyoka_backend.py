@@ -59,11 +59,15 @@ class Compiled:
 
     system: HybridSystem
     tol: float
-    batch_size: int = field(default_factory=hy.recommended_simd_size)
+    # lanes per batch integrator: eight SIMD vectors, so that the Python bookkeeping of a
+    # chunk is shared by many runs (measured on the SLIP stride: 4 lanes 55 us per run,
+    # 16 lanes 22 us, 32 lanes 16 us; 64 lanes take 20 s to compile)
+    batch_size: int = field(default_factory=lambda: 8 * hy.recommended_simd_size())
 
     def __post_init__(self) -> None:
         self.low = lowered(self.system)
         self.npar = self.system.np + self.system.nu
+        self.nx = self.system.nx
         self.own = {
             m: [i for i, tr in enumerate(self.system.transitions) if tr.source == m]
             for m in self.system.mode_names
@@ -133,6 +137,27 @@ class Compiled:
         tr = self.system.transitions[index]
         return self._get(("reset", index), lambda: self._python(tr.reset))
 
+    def reset_rows(self, index: int):
+        """Vectorized reset of transition ``index``: ``(T (n,), X (n, nx), PU (n, npar)) ->
+        X+ (n, nx)`` (numpy code lowered from the SX expression)."""
+
+        def build():
+            s = self.system
+            tr = s.transitions[index]
+            fn = ca.Function("f", [s.t, s.x, ca.vertcat(s.p, s.u)], [ca.densify(tr.reset)])
+            raw = python_function(fn, vectorized=True)
+
+            def rows(T, X, PU):
+                vals = raw([T], list(X.T), list(PU.T))
+                out = np.empty((len(vals), X.shape[0]))
+                for i, v in enumerate(vals):
+                    out[i] = v
+                return out.T
+
+            return rows
+
+        return self._get(("reset_rows", index), build)
+
     def event_terms(self, index: int):
         """``(t, x-, pars) ->`` the concatenation of ``(f-, g_x, g_p, g_t, r, R_x, R_p,
         R_t, f+)`` at the pre-event state of transition ``index`` (``f+`` the target
@@ -165,11 +190,23 @@ class Compiled:
     def _python(self, expr: ca.SX):
         s = self.system
         fn = ca.Function("f", [s.t, s.x, ca.vertcat(s.p, s.u)], [ca.densify(expr)])
-        f = python_function(fn)
-        return lambda t, x, pars: np.array(f([t], x, pars))
+        return _Lowered(python_function(fn))
 
     def _compact(self) -> bool:
         return self.system.nx > 8
+
+
+class _Lowered:
+    """A lowered Python function called as ``f(t, x, pars) -> array``; ``raw`` takes and
+    returns lists (the fast path)."""
+
+    __slots__ = ("raw",)
+
+    def __init__(self, raw) -> None:
+        self.raw = raw
+
+    def __call__(self, t, x, pars) -> np.ndarray:
+        return np.array(self.raw([t], np.asarray(x, dtype=float).tolist(), list(pars)))
 
 
 @functools.lru_cache(maxsize=64)
@@ -200,6 +237,29 @@ class Run:
     message: str = ""
 
 
+class _Slot:
+    """One mode's integrator with cached views of its state and parameters (a heyoka
+    property access costs microseconds, a large part of a short segment) and, per local
+    event, ``(global index, reset function)``."""
+
+    __slots__ = ("events", "last", "npar", "pars", "state", "ta")
+
+    def __init__(self, c: Compiled, ta, mode: str) -> None:
+        self.ta, self.state, self.pars = ta, ta.state, ta.pars
+        self.npar = self.pars.size  # heyoka sizes it by the highest parameter used
+        self.last = None  # the parameters last set
+        self.events = [(gi, c.reset(gi)) for gi in c.own[mode]]
+
+
+def _slot(c: Compiled, mode: str, sensitivities: bool, wrt_params: bool) -> _Slot:
+    key = ("slot", mode, sensitivities, wrt_params)
+    slot = c._cache.get(key)
+    if slot is None:
+        ta = c.variational(mode, wrt_params) if sensitivities else c.scalar(mode)
+        slot = c._cache[key] = _Slot(c, ta, mode)
+    return slot
+
+
 def run(
     c: Compiled,
     x0: np.ndarray,
@@ -221,10 +281,12 @@ def run(
     (status ``"zeno"``). Never raises on numerical failure: the status says what ended it.
     """
     s = c.system
-    nx, npp = s.nx, s.np
-    pars = np.concatenate([p, u])
+    nx, npp = c.nx, s.np
+    pars = np.concatenate([p, u]) if u.size else np.asarray(p, dtype=float)
+    plist = pars.tolist()
     t, x = float(t0), np.asarray(x0, dtype=float).copy()
     out = Run(x, t, mode, "t_final")
+    transitions = s.transitions
     if sensitivities:  # theta = (x0, p), or x0 alone without wrt_params
         ntheta = nx + (npp if wrt_params else 0)
         Jx = np.eye(nx, ntheta)
@@ -232,29 +294,37 @@ def run(
         dp = np.eye(npp, ntheta, nx)
         f_start = np.zeros(nx)
     while True:
-        ta = c.variational(mode, wrt_params) if sensitivities else c.scalar(mode)
+        slot = _slot(c, mode, sensitivities, wrt_params)
+        ta, state = slot.ta, slot.state
         ta.time = t
-        ta.state[:nx] = x
+        state[:nx] = x
         if sensitivities:
-            ta.state[nx:] = (Jx - np.outer(f_start, Jt)).ravel()
-        tpars = ta.pars  # heyoka sizes it by the highest parameter the flow uses
-        tpars[:] = pars[: tpars.size]
+            state[nx:] = (Jx - np.outer(f_start, Jt)).ravel()
+        if slot.last != plist:  # setting the parameters costs as much as a short step
+            slot.pars[:] = pars[: slot.npar]
+            slot.last = plist
         ta.reset_cooldowns()
+        skip = SKIP * (1.0 + abs(t))
         while True:
-            res = ta.propagate_until(horizon, max_steps=max_steps, c_output=dense)
-            oc = res[0]
+            res = (
+                ta.propagate_until(horizon, max_steps=max_steps, c_output=True)
+                if dense
+                else ta.propagate_until(horizon, max_steps=max_steps)
+            )
+            code = res[0].value
             out.steps += res[3]
-            ev = -int(oc.value) - 1 if int(oc.value) < 0 and int(oc.value) > -(2**31) else -1
-            if ev >= 0 and ta.time - t <= SKIP * (1.0 + abs(t)):
+            ev = -code - 1 if -(2**31) < code < 0 else -1
+            te = ta.time
+            if ev >= 0 and te - t <= skip:
                 continue  # the guard this mode starts on (now in cooldown)
             break
-        xe = ta.state[:nx].copy()
-        te = float(ta.time)
+        xe = state[:nx].copy()
         out.segments.append((mode, t, x, te - t, xe, res[4] if dense else None))
         if ev < 0:
             out.x, out.t, out.mode = xe, te, mode
             if sensitivities:
-                out.Jx, out.Jt = ta.state[nx:].reshape(nx, ntheta).copy(), np.zeros_like(Jt)
+                out.Jx, out.Jt = state[nx:].reshape(nx, ntheta).copy(), np.zeros_like(Jt)
+            oc = res[0]
             if oc == _TIME_LIMIT:
                 out.status = "t_final"
             elif oc == hy.taylor_outcome.err_nf_state or not np.all(np.isfinite(xe)):
@@ -263,19 +333,19 @@ def run(
                 out.status = "integrator_failed"
                 out.message = f"heyoka stopped with {oc} after {res[3]} steps"
             return out
-        gi = c.own[mode][ev]
-        tr = s.transitions[gi]
+        gi, reset = slot.events[ev]
+        tr = transitions[gi]
         if sensitivities:
             terms = c.event_terms(gi)(te, xe, pars)
             f_pre, gx, gp, gt, xp, Rx, Rp, Rt, f_start = _split(terms, nx, npp)
-            S = ta.state[nx:].reshape(nx, ntheta)
+            S = state[nx:].reshape(nx, ntheta)
             dte = -(gx @ S + gp @ dp) / (gt + gx @ f_pre)
             Jx = Rx @ (S + np.outer(f_pre, dte)) + Rp @ dp + np.outer(Rt, dte)
             Jt = dte
             out.event_jt.append(dte)
             x = xp
         else:
-            x = c.reset(gi)(te, xe, pars)
+            x = np.array(reset.raw([te], xe.tolist(), plist))
         t = te
         out.events.append((gi, te, mode))
         if gi in stop or tr.target is None:

@@ -55,9 +55,10 @@ def run_batch(
                 continue
             own = np.array(c.own[name] or [-1])
             ta = c.batch(name)
+            views = c._get(("batch_views", name), lambda ta=ta: (ta.state, ta.pars))
             for k in range(0, lanes.size, B):
                 idx = lanes[k : k + B]
-                ev, ok = _propagate(ta, X, T, PU, idx, horizon, max_steps, B)
+                ev, ok = _propagate(ta, views, X, T, PU, idx, horizon, max_steps, B)
                 fired[idx] = np.where(ev >= 0, own[np.maximum(ev, 0)], -1)
                 done = (ev < 0) & ok  # horizon reached
                 reached[idx[done]] = not until
@@ -65,9 +66,7 @@ def run_batch(
         # resets and next modes of the lanes whose guard fired
         for gi in np.unique(fired[fired >= 0]):
             idx = np.flatnonzero(fired == gi)
-            reset = c.reset(int(gi))
-            for j in idx:
-                X[j] = reset(T[j], X[j], PU[j])
+            X[idx] = c.reset_rows(int(gi))(T[idx], X[idx], PU[idx])
             count[idx] += 1
             nxt = target[gi]
             if gi in stop:
@@ -81,40 +80,39 @@ def run_batch(
     return X, T, reached
 
 
-def _propagate(ta, X, T, PU, idx, horizon, max_steps, B):
+def _propagate(ta, views, X, T, PU, idx, horizon, max_steps, B):
     """Propagate lanes ``idx`` (at most ``B``) of one mode; pads the chunk with frozen
     copies of its first lane. Returns the local event index per lane (-1: none) and
     whether the lane ended well (horizon or event, not a failure)."""
     m = idx.size
-    pad = np.concatenate([idx, np.full(B - m, idx[0])])
-    state, pars = ta.state, ta.pars
-    state[:, :] = X[pad].T
-    pars[:, :] = PU[pad][:, : pars.shape[0]].T
+    pad = np.concatenate([idx, np.full(B - m, idx[0])]) if m < B else idx
+    state, pars = views
+    state[:] = X[pad].T
+    pars[:] = PU[pad, : pars.shape[0]].T
     t0 = T[pad]
     ta.set_time(t0)
     ta.reset_cooldowns()
     tf = np.full(B, horizon)
     tf[m:] = t0[m:]
-    skip = hb.SKIP * (1.0 + np.abs(t0))
-    ev = np.full(B, -1)
-    ok = np.zeros(B, dtype=bool)
-    for _ in range(3):  # a lane that fired on the guard it starts on runs again
-        ta.propagate_until(tf, max_steps=max_steps)
-        again = False
-        times = ta.time
-        for j, res in enumerate(ta.propagate_res[:m]):
-            code = int(res[0].value)
-            if code < 0 and code > -(2**31):
-                if times[j] - t0[j] <= skip[j] and ev[j] == -1 and tf[j] > t0[j]:
-                    again = True
-                    continue
-                ev[j] = -code - 1
-                ok[j] = True
-            elif res[0] == hb._TIME_LIMIT:
-                ok[j] = True
-            tf[j] = times[j]  # freeze the lane
-        if not again:
-            break
+    ta.propagate_until(tf, max_steps=max_steps)
+    times = ta.time
+    ev, ok = _outcomes(ta)
+    again = (ev >= 0) & (times - t0 <= hb.SKIP * (1.0 + np.abs(t0))) & (tf > t0)
+    if again.any():  # lanes that fired on the guard they start on run again (cooldown)
+        ta.propagate_until(np.where(again, tf, times), max_steps=max_steps)
+        times2 = ta.time
+        ev2, ok2 = _outcomes(ta)
+        ev, ok, times = np.where(again, ev2, ev), np.where(again, ok2, ok), times2
     X[idx] = state[:, :m].T
-    T[idx] = ta.time[:m]
+    T[idx] = times[:m]
     return ev[:m], ok[:m]
+
+
+def _outcomes(ta):
+    """Local event index per lane (-1: none) and whether the lane ended well."""
+    codes = np.array([r[0].value for r in ta.propagate_res])
+    is_event = (codes < 0) & (codes > -(2**31))
+    return np.where(is_event, -codes - 1, -1), is_event | (codes == _TIME_LIMIT_CODE)
+
+
+_TIME_LIMIT_CODE = hb._TIME_LIMIT.value

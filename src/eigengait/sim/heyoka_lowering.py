@@ -116,37 +116,69 @@ _PY_BINARY = {
 }
 
 
-def python_function(fn: ca.Function):
+_PY_VECTOR = {  # numpy forms of the operations whose scalar form is not elementwise
+    ca.OP_FABS: "m.abs({0})",
+    ca.OP_NOT: "1.0*({0} == 0.0)",
+    ca.OP_SIGN: "m.sign({0})",
+    ca.OP_FMIN: "m.minimum({0}, {1})",
+    ca.OP_FMAX: "m.maximum({0}, {1})",
+    ca.OP_IF_ELSE_ZERO: "m.where({0} != 0.0, {1}, 0.0)",
+    ca.OP_LT: "1.0*({0} < {1})",
+    ca.OP_LE: "1.0*({0} <= {1})",
+    ca.OP_EQ: "1.0*({0} == {1})",
+    ca.OP_NE: "1.0*({0} != {1})",
+    ca.OP_AND: "1.0*(({0} != 0.0) & ({1} != 0.0))",
+    ca.OP_OR: "1.0*(({0} != 0.0) | ({1} != 0.0))",
+}
+
+
+def _numpy_namespace():
+    import types
+
+    import numpy as np
+    from scipy.special import erf
+
+    names = {n: getattr(np, n) for n in ("sqrt", "sin", "cos", "tan", "exp", "expm1", "log")}
+    names.update(log1p=np.log1p, asin=np.arcsin, acos=np.arccos, atan=np.arctan)
+    names.update(sinh=np.sinh, cosh=np.cosh, tanh=np.tanh, asinh=np.arcsinh)
+    names.update(acosh=np.arccosh, atanh=np.arctanh, erf=erf, atan2=np.arctan2)
+    names.update(hypot=np.hypot, abs=np.abs, sign=np.sign, minimum=np.minimum)
+    names.update(maximum=np.maximum, where=np.where)
+    return types.SimpleNamespace(**names)
+
+
+def python_function(fn: ca.Function, *, vectorized: bool = False):
     """A plain Python function of a scalar-input SX Function: ``f(*inputs) -> list`` of
     its first output's nonzeros, evaluated with the ``math`` module (no per-call
     conversion, so a small reset costs about a microsecond where a CasADi or heyoka
-    ``cfunc`` call costs ten or more)."""
+    ``cfunc`` call costs ten or more). ``vectorized``: numpy code instead, so every input
+    entry may be an array (one entry per run of a batch) and the outputs are arrays or
+    scalars broadcasting to them."""
     import math
 
     args = [f"a{i}" for i in range(fn.n_in())]
     lines, n_out = [], fn.nnz_out(0)
     for k in range(fn.n_instructions()):
         op = fn.instruction_id(k)
+        dst = f"w{fn.instruction_output(k)[0]}" if op != ca.OP_OUTPUT else ""
         if op == ca.OP_INPUT:
             i_in, i_nz = fn.instruction_input(k)
-            lines.append(f"w{fn.instruction_output(k)[0]} = a{i_in}[{i_nz}]")
+            lines.append(f"{dst} = a{i_in}[{i_nz}]")
         elif op == ca.OP_CONST:
-            lines.append(f"w{fn.instruction_output(k)[0]} = {float(fn.instruction_constant(k))!r}")
+            lines.append(f"{dst} = {float(fn.instruction_constant(k))!r}")
         elif op == ca.OP_OUTPUT:
             i_out, i_nz = fn.instruction_output(k)
             if i_out == 0:
                 lines.append(f"o[{i_nz}] = w{fn.instruction_input(k)[0]}")
-        elif op in _PY_UNARY:
-            a = f"w{fn.instruction_input(k)[0]}"
-            lines.append(f"w{fn.instruction_output(k)[0]} = " + _PY_UNARY[op].format(a))
-        elif op in _PY_BINARY:
-            a, b = (f"w{i}" for i in fn.instruction_input(k)[:2])
-            lines.append(f"w{fn.instruction_output(k)[0]} = " + _PY_BINARY[op].format(a, b))
+        elif op in _PY_UNARY or op in _PY_BINARY:
+            ins = [f"w{i}" for i in fn.instruction_input(k)[: 1 if op in _PY_UNARY else 2]]
+            form = (_PY_VECTOR.get(op) if vectorized else None) or {**_PY_UNARY, **_PY_BINARY}[op]
+            lines.append(f"{dst} = " + form.format(*ins))
         else:
             raise ModelError(f"the CasADi operation {_OP_NAMES.get(op, op)!r} cannot be lowered")
     body = "\n    ".join([f"o = [0.0] * {n_out}", *lines, "return o"])
     src = f"def f({', '.join(args)}):\n    {body}\n"
-    scope: dict = {"m": math}
+    scope: dict = {"m": _numpy_namespace() if vectorized else math}
     exec(compile(src, f"<lowered {fn.name()}>", "exec"), scope)
     return scope["f"]
 
