@@ -171,7 +171,15 @@ class HandSlip:
             for k, ta in enumerate(tas):
                 ta.set_time(t)
                 ta.state[:], ta.pars[:] = s, p
-                ta.propagate_until(5.0)
+                # a terminal event in one lane ends the call for all lanes: call again,
+                # the lanes that have stopped frozen at their time, until all have
+                tf = np.full(B, 5.0)
+                while True:
+                    ta.propagate_until(tf)
+                    going = [r[0] == hy.taylor_outcome.success for r in ta.propagate_res]
+                    if not any(going):
+                        break
+                    tf = np.where(going, tf, ta.time)
                 s, t = ta.state.copy(), ta.time.copy()
                 if k == 0:
                     s[4] = s[0] + p[2] * np.cos(p[3])

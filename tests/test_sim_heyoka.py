@@ -162,20 +162,25 @@ def test_jumping_leg_impacts_match_casadi():
 
 
 def test_batch_equals_single_runs_and_flags_falls(slip):
+    # very different parameters per run in one SIMD chunk: heyoka's batch propagation
+    # stops every lane when one lane's terminal event fires, so the lanes of a chunk
+    # reach their own events only if the backend propagates again (regression test)
     fm = FlowMap(slip, until="apex", options=HY)
-    x0 = slip.state_vector(SLIP_START)
-    X0 = np.tile(x0, (11, 1))
-    X0[:, 1] += np.linspace(-0.03, 0.03, 11)
+    n = 11
+    X0 = np.tile(slip.state_vector({"y": 1.0, "vx": 5.0, "vy": 0.0}), (n, 1))
+    X0[:, 1] += np.linspace(-0.05, 0.05, n)
     X0[4, 1] = 0.5  # below the touchdown height: falls
-    P = np.tile(slip.parameter_vector(), (11, 1))
-    P[:, 1] *= np.linspace(0.9, 1.1, 11)  # per-run stiffness
+    P = np.tile(slip.parameter_vector(), (n, 1))
+    P[:, 1] = np.linspace(10e3, 40e3, n)  # per-run stiffness and angle of attack
+    P[:, 3] = np.radians(np.linspace(60, 72, n))
     XF, TF, ok = fm.batch(X0, P, throw=False)
-    assert not ok[4] and ok[np.arange(11) != 4].all()
+    single = [fm(X0[j], P[j], throw=False) for j in range(n)]
+    assert list(ok) == [r.reached for r in single]
+    assert not ok[4] and ok.sum() >= 8
     for j in np.flatnonzero(ok):
-        r = fm(X0[j], P[j])
-        assert_close_scaled(XF[j], r.final_state, 1e-12, f"row {j}")
-        assert abs(TF[j] - r.t_final) < 1e-12
-    with pytest.raises(SimulationError, match="1 of 11 runs"):
+        assert_close_scaled(XF[j], single[j].final_state, 1e-12, f"row {j}")
+        assert abs(TF[j] - single[j].t_final) < 1e-12
+    with pytest.raises(SimulationError, match=f"{n - ok.sum()} of {n} runs"):
         fm.batch(X0, P)
 
 

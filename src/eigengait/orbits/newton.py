@@ -139,6 +139,9 @@ class FixConditions:
         return len(self.names)
 
     def evaluate(self, x, p):
+        if not self.names:  # nothing to evaluate: skip the Function call
+            nx, npar = self._fn.size1_in(0), self._fn.size1_in(1)
+            return np.zeros(0), np.zeros((0, nx)), np.zeros((0, npar))
         h, hx, hp = (np.array(v, dtype=float) for v in self._fn(x, p, self._u))
         nx, npar = self._fn.size1_in(0), self._fn.size1_in(1)
         return h.ravel(), hx.reshape(len(self), nx), hp.reshape(len(self), npar)

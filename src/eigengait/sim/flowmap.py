@@ -21,6 +21,7 @@ time (for the event log and dense output); tests check that both agree.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -174,16 +175,23 @@ class FlowMap:
         return compile_function(fn) if self.compiled else fn
 
     # -- evaluation --------------------------------------------------------------------
-    def _args(self, x0, p, u):
+    @functools.cached_property
+    def _defaults(self):
         sys = self.system
+        return sys.parameter_vector(), sys.input_vector(), (sys.nx, sys.np, sys.nu)
+
+    def _args(self, x0, p, u):
+        p_def, u_def, sizes = self._defaults  # (the system's sizes are CasADi calls)
         x0 = np.asarray(x0, dtype=float).ravel()
-        p = sys.parameter_vector() if p is None else np.asarray(p, dtype=float).ravel()
-        u = sys.input_vector() if u is None else np.asarray(u, dtype=float).ravel()
-        for name, vec, size in (("x0", x0, sys.nx), ("p", p, sys.np), ("u", u, sys.nu)):
-            if vec.size != size:
-                raise ModelError(f"{name} must have {size} entries, got {vec.size}")
-            if not np.all(np.isfinite(vec)):
-                raise ModelError(f"{name} contains NaN or infinite values")
+        p = p_def if p is None else np.asarray(p, dtype=float).ravel()
+        u = u_def if u is None else np.asarray(u, dtype=float).ravel()
+        vecs = (x0, p, u)
+        if tuple(v.size for v in vecs) != sizes or not math.isfinite(x0.sum() + p.sum() + u.sum()):
+            for name, vec, size in zip(("x0", "p", "u"), vecs, sizes, strict=True):
+                if vec.size != size:
+                    raise ModelError(f"{name} must have {size} entries, got {vec.size}")
+                if not np.all(np.isfinite(vec)):
+                    raise ModelError(f"{name} contains NaN or infinite values")
         return x0, p, u
 
     def _check(self, reached: bool, throw: bool) -> None:

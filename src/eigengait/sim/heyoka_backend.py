@@ -67,7 +67,7 @@ class Compiled:
     def __post_init__(self) -> None:
         self.low = lowered(self.system)
         self.npar = self.system.np + self.system.nu
-        self.nx = self.system.nx
+        self.nx, self.np = self.system.nx, self.system.np  # (CasADi calls: cached)
         self.own = {
             m: [i for i, tr in enumerate(self.system.transitions) if tr.source == m]
             for m in self.system.mode_names
@@ -281,7 +281,7 @@ def run(
     (status ``"zeno"``). Never raises on numerical failure: the status says what ended it.
     """
     s = c.system
-    nx, npp = c.nx, s.np
+    nx, npp = c.nx, c.np
     pars = np.concatenate([p, u]) if u.size else np.asarray(p, dtype=float)
     plist = pars.tolist()
     t, x = float(t0), np.asarray(x0, dtype=float).copy()
@@ -363,10 +363,16 @@ def run(
     return out
 
 
-def _split(v, nx, npp):
+@functools.lru_cache(maxsize=64)
+def _slices(nx: int, npp: int) -> tuple[slice, ...]:
     sizes = [nx, nx, npp, 1, nx, nx * nx, nx * npp, nx, nx]
-    parts = np.split(np.asarray(v), np.cumsum(sizes)[:-1])
-    f_pre, gx, gp, gt, xp, Rx, Rp, Rt, f_post = parts
+    ends = np.cumsum(sizes).tolist()
+    return tuple(slice(a, b) for a, b in zip([0, *ends[:-1]], ends, strict=True))
+
+
+def _split(v, nx, npp):
+    """The event terms ``(f-, g_x, g_p, g_t, r, R_x, R_p, R_t, f+)`` of one vector."""
+    f_pre, gx, gp, gt, xp, Rx, Rp, Rt, f_post = (v[s] for s in _slices(nx, npp))
     return f_pre, gx, gp, gt[0], xp, Rx.reshape(nx, nx), Rp.reshape(nx, npp), Rt, f_post
 
 

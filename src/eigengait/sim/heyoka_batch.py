@@ -81,9 +81,16 @@ def run_batch(
 
 
 def _propagate(ta, views, X, T, PU, idx, horizon, max_steps, B):
-    """Propagate lanes ``idx`` (at most ``B``) of one mode; pads the chunk with frozen
-    copies of its first lane. Returns the local event index per lane (-1: none) and
-    whether the lane ended well (horizon or event, not a failure)."""
+    """Propagate lanes ``idx`` (at most ``B``) of one mode until each has hit one of the
+    mode's guards or the horizon; pads the chunk with frozen copies of its first lane.
+    Returns the local event index per lane (-1: none) and whether the lane ended well
+    (horizon or event, not a failure).
+
+    heyoka's batch ``propagate_until`` returns as soon as a terminal event fires in any
+    lane (the other lanes report ``success`` where that step left them), so it is called
+    again, with the lanes that have ended frozen at their time, until none is running. A
+    lane that fires on the guard it starts on (within ``SKIP``) simply runs on (the
+    event is then in heyoka's cooldown)."""
     m = idx.size
     pad = np.concatenate([idx, np.full(B - m, idx[0])]) if m < B else idx
     state, pars = views
@@ -92,27 +99,29 @@ def _propagate(ta, views, X, T, PU, idx, horizon, max_steps, B):
     t0 = T[pad]
     ta.set_time(t0)
     ta.reset_cooldowns()
-    tf = np.full(B, horizon)
-    tf[m:] = t0[m:]
-    ta.propagate_until(tf, max_steps=max_steps)
-    times = ta.time
-    ev, ok = _outcomes(ta)
-    again = (ev >= 0) & (times - t0 <= hb.SKIP * (1.0 + np.abs(t0))) & (tf > t0)
-    if again.any():  # lanes that fired on the guard they start on run again (cooldown)
-        ta.propagate_until(np.where(again, tf, times), max_steps=max_steps)
-        times2 = ta.time
-        ev2, ok2 = _outcomes(ta)
-        ev, ok, times = np.where(again, ev2, ev), np.where(again, ok2, ok), times2
+    skip = hb.SKIP * (1.0 + np.abs(t0))
+    ev = np.full(B, -1)
+    ok = np.zeros(B, dtype=bool)
+    running = np.arange(B) < m
+    tf = np.where(running, horizon, t0)
+    for _ in range(2 * B + 4):  # each call ends at least one lane (or a re-fire)
+        if not running.any():
+            break
+        ta.propagate_until(tf, max_steps=max_steps)
+        times = ta.time
+        codes = np.array([r[0].value for r in ta.propagate_res])
+        is_event = running & (codes < 0) & (codes > -(2**31))
+        fired = is_event & (times - t0 > skip)
+        ev[fired] = -codes[fired] - 1
+        limit = running & (codes == _TIME_LIMIT_CODE)
+        ok |= fired | limit
+        going = running & ((codes == _SUCCESS_CODE) | (is_event & ~fired))
+        running = going
+        tf = np.where(running, tf, times)  # freeze the lanes that have ended
     X[idx] = state[:, :m].T
-    T[idx] = times[:m]
+    T[idx] = ta.time[:m]
     return ev[:m], ok[:m]
 
 
-def _outcomes(ta):
-    """Local event index per lane (-1: none) and whether the lane ended well."""
-    codes = np.array([r[0].value for r in ta.propagate_res])
-    is_event = (codes < 0) & (codes > -(2**31))
-    return np.where(is_event, -codes - 1, -1), is_event | (codes == _TIME_LIMIT_CODE)
-
-
 _TIME_LIMIT_CODE = hb._TIME_LIMIT.value
+_SUCCESS_CODE = hb._SUCCESS.value
