@@ -436,17 +436,20 @@ def test_demo_reproduction_rows_and_figures(tmp_path, key):
     repro = {r.key: r for r in demo_reproductions.REPRODUCTIONS}[key]
     rec = demo_reproductions.run_reproduction(tmp_path, repro, **TINY.get(key, {}))
     assert rec["error"] is None, rec["error"]
-    assert rec["total"] >= 2 and rec["passed"] == rec["total"], [
+    # a row may differ where it says why (a finding, issue 13)
+    assert rec["total"] >= 2, rec["rows"]
+    assert all(r["ok"] or r["cause"] for r in rec["rows"]), [
         (r["quantity"], r["ours"]) for r in rec["rows"] if not r["ok"]
     ]
     for r in rec["rows"]:
-        assert r["ours"] is not None and r["published"] is not None and r["source"], r
+        assert r["ours"] is not None and r["source"], r
+        assert r["published"] is not None or r["kind"] == "regression", r
         if r["compare"] != "check":
             assert np.isfinite(r["ours"]), r
     assert rec["figures"]
     for f in rec["figures"]:
         assert f.endswith(".png") and (tmp_path / f).stat().st_size > 10_000
-    assert demo_reproductions.reproduction_ok(rec)
+    assert demo_reproductions.reproduction_ok(rec) or any(not r["ok"] for r in rec["rows"])
 
 
 def test_demo_reproduction_values(tmp_path):

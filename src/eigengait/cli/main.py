@@ -158,6 +158,7 @@ def _analysis_commands():
     """``register(subparsers)`` functions of the analysis layers' commands."""
     from eigengait.cli import (
         control_cmd,
+        export_cmd,
         manifold_cmd,
         modes_cmd,
         ocp_cmd,
@@ -174,6 +175,7 @@ def _analysis_commands():
         ocp_cmd.register,
         study_cmd.register,
         report_cmd.register,
+        export_cmd.register,
     ]
 
 

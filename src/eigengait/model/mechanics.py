@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 
@@ -31,6 +32,9 @@ class Mechanics:
         Named world positions (2x1) of points such as ``foot`` and ``hip``.
     task:
         Named task-coordinate maps ``x = f(q)`` (columns), e.g. polar leg coordinates.
+    multibody:
+        The :class:`~eigengait.model.multibody.PlanarMultibody` tree the mass matrix came
+        from, where there is one (the MuJoCo export rebuilds the kinematic tree from it).
     """
 
     q: ca.SX
@@ -40,6 +44,7 @@ class Mechanics:
     gravity_potential: ca.SX
     points: Mapping[str, ca.SX] = field(default_factory=dict)
     task: Mapping[str, ca.SX] = field(default_factory=dict)
+    multibody: Any = None
 
     @property
     def nq(self) -> int:

@@ -36,26 +36,41 @@ def rot(theta) -> ca.SX:
     return ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Frame:
-    """A planar pose ``(origin, theta)`` given as expressions of the coordinates."""
+    """A planar pose ``(origin, theta)`` given as expressions of the coordinates.
+
+    ``parent`` and ``joint`` record how the frame was made (``"translate"``,
+    ``"revolute"``, ``"prismatic"``, ``"base"``; ``None`` for the world), so that the tree
+    can be rebuilt outside CasADi (the MuJoCo export, :mod:`eigengait.sim.mujoco_export`).
+    Frames compare by identity.
+    """
 
     origin: ca.SX  # 2x1
     theta: ca.SX  # scalar
+    parent: Frame | None = None
+    joint: str | None = None
+    axis: tuple = ()  # prismatic: the unit axis in the parent frame
 
     def point(self, local: Sequence) -> ca.SX:
         """World position of a point given in this frame."""
         return self.origin + rot(self.theta) @ ca.vertcat(*local)
 
     def translate(self, local: Sequence) -> Frame:
-        return Frame(self.point(local), self.theta)
+        return Frame(self.point(local), self.theta, self, "translate")
 
     def revolute(self, angle, *, absolute: bool = False) -> Frame:
-        return Frame(self.origin, angle if absolute else self.theta + angle)
+        return Frame(self.origin, angle if absolute else self.theta + angle, self, "revolute")
 
     def prismatic(self, displacement, axis: Sequence = (0.0, -1.0)) -> Frame:
         ax = ca.vertcat(*axis)
-        return Frame(self.origin + rot(self.theta) @ ax * displacement, self.theta)
+        return Frame(
+            self.origin + rot(self.theta) @ ax * displacement,
+            self.theta,
+            self,
+            "prismatic",
+            tuple(float(a) for a in axis),
+        )
 
 
 @dataclass(frozen=True)
@@ -88,15 +103,21 @@ class PlanarMultibody:
         self.q, self.qd, self.gravity = q, qd, gravity
         self.bodies: list[Body] = []
         self.points: dict[str, ca.SX] = {}
+        self.point_frames: dict[str, tuple[Frame, tuple]] = {}
         self.world = Frame(ca.SX.zeros(2, 1), ca.SX(0))
+        self.base_coordinates: dict[Frame, tuple] = {}
 
     def floating_base(self, x=None, z=None, pitch=None) -> Frame:
         """Planar floating base: give the coordinate expressions for ``x``, ``z`` and
         ``pitch``; any left ``None`` is locked at zero."""
-        return Frame(
+        frame = Frame(
             ca.vertcat(0 if x is None else x, 0 if z is None else z),
             ca.SX(0) if pitch is None else ca.SX(pitch),
+            self.world,
+            "base",
         )
+        self.base_coordinates[frame] = (x, z, pitch)
+        return frame
 
     def add_body(
         self, name: str, frame: Frame, *, mass, com: Sequence = (0.0, 0.0), inertia=0.0
@@ -107,6 +128,7 @@ class PlanarMultibody:
 
     def add_point(self, name: str, frame: Frame, local: Sequence = (0.0, 0.0)) -> ca.SX:
         self.points[name] = frame.point(local)
+        self.point_frames[name] = (frame, tuple(local))
         return self.points[name]
 
     # -- kinematics ---------------------------------------------------------------------

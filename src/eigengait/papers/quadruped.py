@@ -46,19 +46,40 @@ def duffing_backbone(out: Path, *, n: int = 12) -> tuple[Rows, Figures]:
     fig = "duffing-backbone.png"
     plot_backbone(em, out / fig, reference=(energy(A), [period_closed_form(a) for a in A]))
     src = "closed form 4 K(mu)/sqrt(1+A^2) (scipy.special.ellipk)"
+    formula = "T = 4 K(mu) / sqrt(1 + A^2), mu = A^2 / (2 (1 + A^2))"
+    place = "Nayfeh and Mook 1979, section 2.3 (exact period of the undamped Duffing oscillator)"
     rows = [
-        row("largest relative period error, A = 0.1-3", err, 0.0, tolerance=1e-9, source=src),
+        row(
+            "largest relative period error against the closed form, A = 0.1-3",
+            err,
+            formula,
+            kind="published-formula",
+            claim="the period of x'' + x + x^3 = 0 at amplitude A is 4 K(mu)/sqrt(1 + A^2)",
+            place=place,
+            target=0.0,
+            tolerance=1e-9,
+            tolerance_reason="integrator tolerance of the orbit computation (closed form exact)",
+            source=src,
+        ),
         row(
             "linear period 2 pi/omega [s]",
             em.mode.period,
-            2 * np.pi,
+            "T -> 2 pi for A -> 0",
+            kind="published-formula",
+            claim="the linear limit of the Duffing period: 2 pi / omega with omega = 1",
+            place=place,
+            target=2 * np.pi,
             tolerance=1e-9,
+            tolerance_reason="eigenvalue round-off",
             source="linearisation",
         ),
         row(
             "largest periodicity residual |s(T) - s0|",
             max(o.periodicity_residual for o in em.orbits),
-            0.0,
+            kind="regression",
+            claim="each computed orbit closes on itself",
+            place="eigengait docs/manifolds.md (issue 4 acceptance 2)",
+            target=0.0,
             tolerance=1e-10,
             source="issue 4 acceptance 2",
         ),
@@ -87,7 +108,6 @@ def pslip_swing_manifold(out: Path, *, n: int = 7) -> tuple[Rows, Figures]:
     """The swing eigenmanifold with ``n`` orbits over 8.8-20 J and its figures."""
     from eigengait import robots
     from eigengait.manifolds import compute_eigenmanifold
-    from eigengait.robots import pslip_quadruped
     from eigengait.viz.manifold_plots import (
         plot_backbone,
         plot_manifold_surface,
@@ -113,36 +133,68 @@ def pslip_swing_manifold(out: Path, *, n: int = 7) -> tuple[Rows, Figures]:
     feasible = grf_feasible(em, 0.8)  # mu = 0.8 for planning (section IV-B)
     plot_orbit_snapshots(em, out / figs[1], feasible=feasible)
     plot_backbone(em, out / figs[2])
-    ref = pslip_quadruped.REFERENCE
     c = em.chart
+    energies = [float(o.energy) for o in em.orbits]
+    closed = max(o.periodicity_residual for o in em.orbits)
+    sec = "section III-C"
     rows = [
         row(
-            "equilibrium height z_eq [m]",
-            em.q_eq[1],
-            ref["equilibrium_height"]["value"],
-            tolerance=ref["equilibrium_height"]["tolerance"],
+            "equilibrium height z_eq [cm]",
+            100 * em.q_eq[1],
+            "17.76",
+            kind="published-number",
+            claim="The resulting upright equilibrium configuration is x_b^eq = [0, 17.76 cm, 0]^T",
+            place="section V-C, Table I parameters",
+            unit="cm",
             source="section V-C",
         ),
         row(
             "swing eigenvector at the equilibrium",
             list(np.round(em.mode.w, 12)),
-            "(1, 0, 0)",
+            "v = [1, 0, 0]^T",
+            kind="published-statement",
+            claim="At the equilibrium configuration, this manifold is tangent to the eigenvector "
+            "v = [1, 0, 0]^T",
+            place=sec,
             compare="check",
             ok=bool(np.abs(em.mode.w - [1, 0, 0]).max() < 1e-9),
-            source="section III-C",
+            source=sec,
         ),
-        row("orbits over 8.8-20 J", len(em.orbits), n, tolerance=0, source="Fig. 3"),
+        row(
+            "swing eigenmanifold computed over 8.8-20 J (orbits closed, energies spanned)",
+            f"{energies[0]:.4g}-{energies[-1]:.4g} J, residual {closed:.1e}",
+            "the swing motion in the energy range 8.8 - 20 J",
+            kind="published-statement",
+            claim="Fig. 3 presents the Eigenmanifold associated with the swing motion in the "
+            "energy range 8.8 - 20 J",
+            place="section V-C, Fig. 3",
+            compare="check",
+            ok=bool(
+                abs(energies[0] - 8.8) < 1e-6 and abs(energies[-1] - 20.0) < 1e-6 and closed < 1e-8
+            ),
+            source="Fig. 3",
+            note=f"{len(em.orbits)} orbits asked for and continued (not a published count)",
+        ),
         row(
             "largest |phi|, |phid| on the orbits",
             pitch,
-            0.0,
+            "the mode does not entail trunk rotations",
+            kind="published-statement",
+            claim="Thanks to the designed potential, the mode does not entail trunk rotations",
+            place="Fig. 3 caption; eqs. 11-12",
+            target=0.0,
             tolerance=1e-9,
+            tolerance_reason="continuation tolerance (the statement is exact: phi = 0)",
             source="eqs. 11-12: the mode does not rotate the trunk",
         ),
         row(
             "CoM paths U-shaped (lowest at x = 0)",
             u_shaped,
-            "U-shaped CoM paths",
+            "U-shaped or reversed U-shaped motions of the COM",
+            kind="published-statement",
+            claim="these oscillations generate either U-shaped or reversed U-shaped motions of "
+            "the COM, depending on the system parameters",
+            place=f"{sec}, Fig. 4",
             compare="check",
             ok=u_shaped,
             source="section III-C, Fig. 4",
@@ -150,7 +202,9 @@ def pslip_swing_manifold(out: Path, *, n: int = 7) -> tuple[Rows, Figures]:
         row(
             "every orbit neutrally stable (multipliers on the unit circle)",
             all(o.stable for o in em.orbits),
-            "conservative orbits",
+            kind="regression",
+            claim="conservative orbits of the double-support model",
+            place="eigengait docs/manifolds.md",
             compare="check",
             ok=all(o.stable for o in em.orbits),
             source="docs/manifolds.md",
@@ -158,7 +212,9 @@ def pslip_swing_manifold(out: Path, *, n: int = 7) -> tuple[Rows, Figures]:
         row(
             "lowest orbit (8.8 J) inside the friction cone throughout (mu = 0.8)",
             bool(feasible[0].all()),
-            "the feasible part of the oscillations is used",
+            kind="regression",
+            claim="our reading of Fig. 4's feasibility border at the lowest energy",
+            place="Fig. 4, footnote 3",
             compare="check",
             ok=bool(feasible[0].all()),
             source="footnote 3, Fig. 4",
@@ -166,7 +222,11 @@ def pslip_swing_manifold(out: Path, *, n: int = 7) -> tuple[Rows, Figures]:
         row(
             "fraction of the 20 J orbit that needs pulling feet or slip (mu = 0.8)",
             float(1 - feasible[-1].mean()),
-            "oscillations can require negative ground reaction forces",
+            "oscillations that also require negative ground reaction forces",
+            kind="published-statement",
+            claim="This can lead to oscillations that also require negative ground reaction "
+            "forces, which are physically unrealizable once the foot is free to leave the ground",
+            place="footnote 3, Fig. 4",
             compare="check",
             ok=bool(not feasible[-1].all()),
             source="footnote 3, Fig. 4",
@@ -174,7 +234,10 @@ def pslip_swing_manifold(out: Path, *, n: int = 7) -> tuple[Rows, Figures]:
         row(
             "chart invariance residual (relative)",
             c.invariance_relative,
-            0.0,
+            kind="regression",
+            claim="the polynomial chart (X, Xd) is invariant under the flow (paper: polynomials)",
+            place="section III-C; eigengait docs/manifolds.md",
+            target=0.0,
             tolerance=0.1,
             source="docs/manifolds.md (degree-8 polynomial, paper silent)",
         ),
@@ -186,6 +249,27 @@ SOURCE = "Calzolari et al., RA-L 2023"
 
 
 DOCS = "eigengait docs/control-eigenmanifold.md (regression: no published number)"
+#: Section VI-C of the trotting paper, quoted (the segmented robot's results).
+SPEED_CLAIM = (
+    "The desired energy E^d is used to regulate the speed from a \u201cslow\u201d target "
+    "E_1 = 10 J (corresponding to a forward velocity \u2248 0.5 m/s) to a \u201cfast\u201d "
+    "target E_2 = 14 J "
+    "(\u2248 1.1 m/s)."
+)
+PITCH_CLAIM = (
+    "the trunk attitude deviations are kept remarkably close to zero (max 1.5 deg error, "
+    "after the small initial transient) during the whole locomotion"
+)
+RATIO_CLAIM = (
+    "During the stance phase, the forces generated by loading and releasing the springs "
+    "contribute to as much as 4 times the magnitude of the input torques (Fig. 13)"
+)
+#: "about" (the paper's approximately-equal sign) on a speed printed to 0.1 m/s.
+ABOUT_SPEED = 0.1
+ABOUT_REASON = (
+    "the paper marks the speeds as approximate (\u2248 0.5, \u2248 1.1 m/s): one unit of the last "
+    "printed digit (0.1 m/s) instead of half a unit"
+)
 
 
 def eigenmanifold_trotting(out: Path, *, t_final: float = 3.0) -> tuple[Rows, Figures]:
@@ -223,12 +307,19 @@ def eigenmanifold_trotting(out: Path, *, t_final: float = 3.0) -> tuple[Rows, Fi
     plot_mode_convergence(fig8, trot, out / figs[2], title="Fig. 8 start, E^d = 14 J")
 
     rows: Rows = []
+    fig8_claim = (
+        "After a few locomotion cycles, the trajectories evolve along the nonlinear mode, and "
+        "the double-support control input converges to zero."
+    )
     drop = fig8.u_max[-1] / fig8.u_max[0]
     rows.append(
         row(
             "fig8: double-support input, last / first stance (max |u_p|)",
             float(drop),
-            "converges to zero (Fig. 8)",
+            "the double-support control input converges to zero",
+            kind="published-statement",
+            claim=fig8_claim,
+            place="Fig. 8 caption (reduced model, E^d = 14 J)",
             compare="check",
             ok=bool(drop < 1e-2 and fig8.trajectory.status == "t_final"),
             source=f"{SOURCE}, Fig. 8",
@@ -240,7 +331,10 @@ def eigenmanifold_trotting(out: Path, *, t_final: float = 3.0) -> tuple[Rows, Fi
         row(
             "fig8: height off the manifold chart, last stance (max |z - Z(x, xd)|)",
             float(fig8.mode_error[-1]),
-            "converges to the mode within a few cycles (Fig. 8)",
+            "the trajectories evolve along the nonlinear mode",
+            kind="published-statement",
+            claim=fig8_claim,
+            place="Fig. 8 caption (reduced model, E^d = 14 J)",
             compare="check",
             ok=bool(fig8.mode_error[-1] < 1e-3 < fig8.mode_error[0]),
             unit="m",
@@ -252,25 +346,35 @@ def eigenmanifold_trotting(out: Path, *, t_final: float = 3.0) -> tuple[Rows, Fi
     settled = fig8.pitch_max[4:]
     rows.append(
         row(
-            "fig8: largest |pitch| after 4 strides",
+            "fig8 (reduced model): largest |pitch| after 4 strides",
             float(np.degrees(settled.max())) if settled.size else float("nan"),
-            1.5,
+            "1.5",
+            kind="other-system",
+            claim=PITCH_CLAIM,
+            place="section VI-C (segmented robot in Gazebo, not the reduced model)",
             compare="at_most",
             unit="deg",
-            source=f"{SOURCE}, section VI-C (segmented robot: at most 1.5 deg)",
-            note="started at 0.2 rad = 11.5 deg",
+            source=f"{SOURCE}, section VI-C",
+            note="started at 0.2 rad = 11.5 deg; the segmented robot's row is in mujoco_trotting",
         )
     )
-    for E, ref in ((10.0, 0.5), (14.0, 1.1)):
+    for E, ref in ((10.0, "0.5"), (14.0, "1.1")):
         r = runs[E]
         rows.append(
             row(
-                f"trot: average speed at E^d = {E:g} J",
+                f"trot (reduced model): average speed at E^d = {E:g} J",
                 r.speed,
                 ref,
-                tolerance=0.25,
+                kind="other-system",
+                claim=SPEED_CLAIM,
+                place="section VI-C (segmented robot in Gazebo, not the reduced model)",
+                tolerance=ABOUT_SPEED,
+                tolerance_reason=ABOUT_REASON,
                 unit="m/s",
-                source=f"{SOURCE}, section VI-C (about, for the segmented robot in Gazebo)",
+                source=f"{SOURCE}, section VI-C",
+                cause="the paper's speed is the segmented robot's (leg masses, impact and "
+                "joint-friction losses); the reduced model is lossless and follows its own "
+                "attack plan (Fig. 7), which is faster; the robot's row is mujoco_trotting",
                 note=f"plan (Fig. 7 curve) {float(plan.speed_at(E)):.3f} m/s; reduced model, "
                 f"no losses; energy {r.energy[-1]:.4f} J",
             )
@@ -279,17 +383,25 @@ def eigenmanifold_trotting(out: Path, *, t_final: float = 3.0) -> tuple[Rows, Fi
             row(
                 f"trot: closed-loop speed / planned speed at {E:g} J",
                 r.speed / float(plan.speed_at(E)),
-                1.0,
+                kind="regression",
+                claim="the simulated gait runs at the speed its attack plan predicts (Fig. 7)",
+                place="Fig. 7; eigengait docs/control-eigenmanifold.md",
+                target=1.0,
                 tolerance=0.05,
                 source=DOCS,
             )
         )
     rows.append(
         row(
-            "trot: switch 10 J -> 14 J, speed after / speed at 14 J from rest",
+            "trot (reduced model): switch 10 J -> 14 J, speed after / speed at 14 J from rest",
             switched.speed / runs[14.0].speed,
-            1.0,
+            "regulate the speed from E_1 = 10 J to E_2 = 14 J",
+            kind="other-system",
+            claim=SPEED_CLAIM,
+            place="section VI-C (segmented robot in Gazebo, not the reduced model)",
+            target=1.0,
             tolerance=0.01,
+            compare="abs",
             source=f"{SOURCE}, section VI-C (switch from E_1 = 10 J to E_2 = 14 J)",
             note=f"{runs[10.0].speed:.3f} -> {switched.speed:.3f} m/s; energy after the "
             f"first stance {switched.energy[0]:.3f} J",
@@ -298,21 +410,29 @@ def eigenmanifold_trotting(out: Path, *, t_final: float = 3.0) -> tuple[Rows, Fi
     ratio = runs[14.0].spring_max[-1] / runs[14.0].u_max[-1]
     rows.append(
         row(
-            "trot 14 J: spring force / input on the gait",
+            "trot 14 J (reduced model): spring force / input on the gait",
             float(ratio),
-            4.0,
+            "4",
+            kind="other-system",
+            claim=RATIO_CLAIM,
+            place="section VI-C, Fig. 13 (segmented robot in Gazebo, not the reduced model)",
             compare="at_least",
-            source=f"{SOURCE}, section VI-C (springs up to 4x the inputs on the robot)",
+            source=f"{SOURCE}, section VI-C",
+            note="on the reduced model the input vanishes on the mode, so the ratio is large",
         )
     )
     rows.append(
         row(
             "pronk 14 J: average speed (doubled sagittal stiffness)",
             prun.speed,
-            float(pplan.speed_at(14.0)),
+            kind="regression",
+            claim="pronking runs at the speed of its own attack plan (the paper shows pronking "
+            "only in its video)",
+            place="section VI (video); eigengait docs/control-eigenmanifold.md",
+            target=float(pplan.speed_at(14.0)),
             tolerance=0.05 * float(pplan.speed_at(14.0)),
             unit="m/s",
-            source=DOCS + "; the paper shows pronking only in its video",
+            source=DOCS,
             note=f"largest |pitch| {np.degrees(prun.pitch_max.max()):.2g} deg, input / springs "
             f"{prun.u_max[-1] / prun.spring_max[-1]:.3f} (legs 22 ms), "
             f"{pfast.u_max[-1] / pfast.spring_max[-1]:.1e} (legs 5 ms)",
@@ -327,7 +447,10 @@ def eigenmanifold_trotting(out: Path, *, t_final: float = 3.0) -> tuple[Rows, Fi
         row(
             "trot 14 J: spectral radius of the closed-loop apex map",
             float(fl.spectral_radius),
-            1.0,
+            kind="regression",
+            claim="the closed loop is analysable with the Poincare tools (stable gait)",
+            place="issue 6",
+            target=1.0,
             compare="at_most",
             source="issue 6: controllers analysable with the Poincare tools",
             note=fl.classification,

@@ -64,7 +64,11 @@ def build() -> HybridSystem:
     h = tree.bias()
     qdd = ca.solve(M, ca.vertcat(force - b_c * xd, 0) - h)
     b.mode("run", flow=[xd, thetad, qdd[0], qdd[1]])
-    b.mechanics(Mechanics(q, qd, M, ca.SX(0), tree.gravity_potential(), points=dict(tree.points)))
+    b.mechanics(
+        Mechanics(
+            q, qd, M, ca.SX(0), tree.gravity_potential(), points=dict(tree.points), multibody=tree
+        )
+    )
     b.output("energy", tree.kinetic_energy() + tree.gravity_potential())
     for name, pt in tree.points.items():
         b.output(f"{name}_x", pt[0])

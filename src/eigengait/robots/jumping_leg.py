@@ -285,6 +285,7 @@ def build(ground: str = "rigid") -> HybridSystem:
             gravity_potential=U_g,
             points=points,
             task={"polar": ca.vertcat(ca.atan2(-leg[0], -leg[1]), ca.norm_2(leg))},
+            multibody=mb,
         )
     )
 

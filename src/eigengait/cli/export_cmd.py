@@ -1,0 +1,85 @@
+"""``eigengait export mujoco MODEL --out model.xml``: a zoo model as MuJoCo MJCF
+(:func:`eigengait.sim.mujoco_export.export_mujoco`); parsing and dispatch only.
+
+Examples::
+
+    eigengait export mujoco jumping_leg --out leg.xml
+    eigengait export mujoco jumping_leg --contact k=1e6,d=2e3,mu=1 --out leg.xml --json
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from eigengait.cli.common import build_model_with_values, parse_assignments
+
+_CONTACT_KEYS = {"k": "stiffness", "d": "damping", "mu": "mu", "radius": "radius"}
+
+
+def register(subparsers) -> None:
+    """Add ``export`` to the ``eigengait`` sub-command parser."""
+    p = subparsers.add_parser("export", help="export a model to a physics engine (mujoco)")
+    p.add_argument("engine", choices=("mujoco",), help="target engine")
+    p.add_argument("name", help="zoo model name")
+    p.add_argument("--out", required=True, metavar="FILE", help="MJCF file to write (.xml)")
+    p.add_argument("--set", action="append", metavar="P=V,...", help="parameter values")
+    p.add_argument("--input", action="append", metavar="U=V,...", help="input values")
+    p.add_argument("--option", action="append", metavar="KEY=VALUE", help="model build option")
+    p.add_argument("--mode", help="contact-free mode whose springs and dampers are exported")
+    p.add_argument(
+        "--contact",
+        metavar="k=..,d=..,mu=..,radius=..",
+        help="compliant ground for the feet: stiffness [N/m], damping [N s/m], friction, "
+        "foot sphere radius [m]",
+    )
+    p.add_argument("--timestep", type=float, default=1e-4, help="MuJoCo time step [s]")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_export)
+
+
+def cmd_export(args: argparse.Namespace) -> tuple[dict, str]:
+    from eigengait.errors import ModelError
+    from eigengait.sim.mujoco_export import GroundContact, export_mujoco
+
+    if not args.out.lower().endswith(".xml"):
+        raise ModelError(f"--out: the MJCF file must end in .xml, got {args.out!r}")
+    if not args.timestep > 0:
+        raise ModelError(f"--timestep must be positive, got {args.timestep}")
+    system, _, _, values = build_model_with_values(
+        args.name,
+        args.option,
+        params=("parameter", "--set", args.set),
+        inputs=("input", "--input", args.input),
+    )
+    contact = None
+    if args.contact:
+        given = parse_assignments([args.contact], "--contact")
+        unknown = set(given) - set(_CONTACT_KEYS)
+        if unknown:
+            raise ModelError(
+                f"--contact: unknown keys {sorted(unknown)}; use {sorted(_CONTACT_KEYS)}"
+            )
+        contact = GroundContact(**{_CONTACT_KEYS[k]: v for k, v in given.items()})
+    mj = export_mujoco(
+        system,
+        mode=args.mode,
+        params=values["params"],
+        inputs=values["inputs"],
+        contact=contact,
+        timestep=args.timestep,
+    )
+    mj.save(args.out)
+    payload = {
+        "model": system.name,
+        "out": args.out,
+        "mode": mj.mode,
+        "joints": list(mj.joint_names),
+        "qpos_from_q": mj.A.tolist(),
+        "qpos_offset": mj.c.tolist(),
+        "feet": list(mj.feet),
+        "springs": "callback" if mj.force is not None else "native",
+        "nq": int(mj.model.nq),
+        "nbody": int(mj.model.nbody),
+    }
+    text = f"wrote {args.out}: {mj.model.nbody - 1} bodies, joints {', '.join(mj.joint_names)}"
+    return payload, text

@@ -1,0 +1,177 @@
+"""The MuJoCo export (issue 17): a planar multibody model of ours rebuilt as MJCF agrees
+with our event-exact simulation in free flight and in a pendulum swing, conserves the
+energy of a conservative model to the integrator's accuracy, and reproduces the
+compliant-ground drop of the Oja paper's jumping leg."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from eigengait import robots
+from eigengait.errors import ModelError
+from eigengait.model import HybridSystemBuilder, Mechanics, PlanarMultibody
+from eigengait.robots import jumping_leg
+from eigengait.sim import SimOptions, simulate
+from eigengait.sim.mujoco_export import GroundContact, export_mujoco
+from eigengait.sim.mujoco_run import run_mujoco
+
+mujoco = pytest.importorskip("mujoco")
+TIGHT = SimOptions(rtol=1e-12, atol=1e-12)
+
+
+def pendulum(length: float = 0.7, mass: float = 1.3, inertia: float = 0.02):
+    """A user's own model: a physical pendulum hinged at the world origin."""
+    b = HybridSystemBuilder("pendulum")
+    th, thd = b.states("th thd", defaults=(1.0, 0.0))
+    q, qd = ca.vertcat(th), ca.vertcat(thd)
+    mb = PlanarMultibody(q, qd, gravity=9.81)
+    link = mb.world.revolute(th - np.pi / 2)  # th = 0 hangs down
+    mb.add_body("link", link, mass=mass, com=(length, 0.0), inertia=inertia)
+    mb.add_point("tip", link, (length, 0.0))
+    M, h = mb.mass_matrix(), mb.bias()
+    b.mode("swing", flow=[thd, ca.solve(M, -h)])
+    b.mechanics(Mechanics(q, qd, M, ca.SX(0), mb.gravity_potential(), multibody=mb))
+    b.output("energy", mb.kinetic_energy() + mb.gravity_potential())
+    return b.build()
+
+
+def test_pendulum_swing_matches_our_simulation_over_1s():
+    system = pendulum()
+    mj = export_mujoco(system, timestep=1e-4)
+    assert mj.force is None  # no springs: nothing beyond MuJoCo's own dynamics
+    x0 = system.state_vector({"th": 1.0, "thd": 0.5})
+    run = run_mujoco(mj, x0, 1.0, record_every=1000)
+    ours = simulate(system, x0, t_final=1.0, options=TIGHT)
+    assert np.abs(run.x[-1] - ours.final_state).max() < 1e-6
+
+
+def test_free_flight_of_the_jumping_leg_matches_over_1s():
+    """Springs on absolute link angles become fixed tendons (non-diagonal stiffness in
+    MuJoCo's relative hinges); g = 0, c = 0 (the zoo's conservative flight scenario)."""
+    system = robots.get("jumping_leg")
+    sc = jumping_leg.SCENARIOS["flight_conservative"]
+    mj = export_mujoco(system, params=sc["params"], inputs=sc["inputs"], timestep=5e-5)
+    assert mj.force is None and "<fixed" in mj.xml
+    x0 = system.state_vector(sc["init"])
+    run = run_mujoco(mj, x0, 1.0, record_every=20000)
+    ours = simulate(
+        system,
+        x0,
+        params=sc["params"],
+        inputs=sc["inputs"],
+        mode="flight",
+        t_final=1.0,
+        options=TIGHT,
+    )
+    err = np.abs(run.x[-1] - ours.final_state)[:8].max()
+    assert err < 1e-6, err
+
+
+def _energy_drift(dt: float) -> float:
+    system = robots.get("jumping_leg")
+    sc = jumping_leg.SCENARIOS["flight_conservative"]
+    mj = export_mujoco(system, params=sc["params"], inputs=sc["inputs"], timestep=dt)
+    x0 = system.state_vector(sc["init"])
+    run = run_mujoco(mj, x0, 0.3, record_every=10)
+    E = system.output_function("energy", "flight")
+    e = np.array([float(E(0, x, mj.params, mj.inputs)) for x in run.x])
+    return float(np.abs(e - e[0]).max() / abs(e[0]))
+
+
+def test_energy_of_a_conservative_model_is_conserved_to_rk4_accuracy():
+    coarse, fine = _energy_drift(4e-4), _energy_drift(2e-4)
+    assert fine < 1e-6
+    assert 8 < coarse / fine < 40  # fourth order: halving the step divides by about 16
+
+
+def test_index_maps_round_trip():
+    system = robots.get("jumping_leg")
+    mj = export_mujoco(system)
+    x = np.arange(1.0, system.nx + 1) / 10
+    qpos, qvel = mj.to_mujoco(x)
+    assert np.allclose(mj.from_mujoco(qpos, qvel, x), x)
+    assert mj.joint_names == ("x_b1", "x_b2", "q1", "j3")
+    # absolute link angles -> relative hinges: qpos(knee) = q1 - q2
+    assert np.allclose(mj.A[3], [0, 0, 1, -1])
+
+
+def _compliant_drop(mu: float, dt: float) -> tuple[float, float]:
+    sc = jumping_leg.SCENARIOS["compliant_drop"]
+    comp = robots.get("jumping_leg", ground="compliant")
+    rigid = robots.get("jumping_leg", ground="rigid")
+    ours = simulate(
+        comp,
+        sc["init"],
+        inputs=sc["inputs"],
+        params={"mu": mu},
+        mode="compliant",
+        t_final=0.1,
+        options=SimOptions(method="rosenbrock", rtol=1e-10, atol=1e-12),
+    )
+    p = {par.name: par.default for par in comp.parameters}
+    contact = GroundContact(stiffness=p["k_g"], damping=p["d_g"], mu=max(mu, 1e-9))
+    mj = export_mujoco(rigid, inputs=sc["inputs"], contact=contact, timestep=dt)
+    run = run_mujoco(mj, rigid.state_vector(sc["init"]), 0.1, record_every=1000)
+    assert run.F_n.shape[1] == 1
+    diff = np.abs(run.x[-1][:8] - ours.final_state)
+    return float(diff[:4].max()), float(diff[4:].max())
+
+
+@pytest.mark.slow
+def test_compliant_drop_agrees_without_friction_and_differs_by_the_friction_model():
+    """2 cm drop of the Oja paper (section V-A1), 0.1 s through the impact and stance.
+    Frictionless, MuJoCo's direct solref gives our spring-damper ground: positions within
+    1e-5, velocities within 1e-3 at dt = 2e-5 and 1e-5 alike (the gap is the model's
+    smoothstep over 1 um and the solimp leak d0 = 1e-4, not the step). With mu = 1 the
+    soft friction cone of MuJoCo differs from our tanh friction: about 1e-2 rad in the
+    angles and 0.2 rad/s in the speeds, again independent of the step (a model
+    difference)."""
+    for dt in (2e-5, 1e-5):
+        pos, vel = _compliant_drop(0.0, dt)
+        assert pos < 1e-5 and vel < 1e-3
+        pos, vel = _compliant_drop(1.0, dt)
+        assert 1e-3 < pos < 2e-2 and vel < 0.3
+
+
+def test_compliant_drop_frictionless_fast():
+    pos, vel = _compliant_drop(0.0, 2e-5)
+    assert pos < 1e-5 and vel < 1e-3
+
+
+def test_export_errors_name_the_problem():
+    with pytest.raises(ModelError, match="no planar multibody tree"):
+        export_mujoco(robots.get("slip"))
+    with pytest.raises(ModelError, match="unknown mode"):
+        export_mujoco(robots.get("jumping_leg"), mode="swimming")
+    with pytest.raises(ModelError, match="stiffness must be positive"):
+        GroundContact(stiffness=0.0)
+
+
+def test_cli_export_writes_mjcf_and_names_bad_input(tmp_path, capsys):
+    import json
+
+    from eigengait.cli.main import main
+
+    out = tmp_path / "leg.xml"
+    code = main(
+        [
+            "export",
+            "mujoco",
+            "jumping_leg",
+            "--out",
+            str(out),
+            "--contact",
+            "k=1e6,d=2e3,mu=1",
+            "--json",
+        ]
+    )
+    payload = json.loads(capsys.readouterr().out)
+    assert code == 0 and payload["feet"] == ["foot"] and payload["springs"] == "native"
+    model = mujoco.MjModel.from_xml_path(str(out))
+    assert model.nq == 4 and model.ntendon == 4  # two springs, two dampers
+    assert main(["export", "mujoco", "slip", "--out", str(out)]) == 2
+    assert main(["export", "mujoco", "jumping_leg", "--out", str(tmp_path / "a.txt")]) == 2
+    assert main(["export", "mujoco", "jumping_leg", "--out", str(out), "--contact", "q=1"]) == 2
+    assert "unknown keys" in capsys.readouterr().err
