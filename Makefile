@@ -33,6 +33,7 @@ bench: $(BIN)/eigengait
 	$(BIN)/python benchmarks/sim_speed.py
 	$(BIN)/python benchmarks/orbit_speed.py
 	$(BIN)/python benchmarks/manifold_speed.py
+	$(BIN)/python benchmarks/mujoco_speed.py
 	$(BIN)/python benchmarks/control_speed.py
 	$(BIN)/python benchmarks/ocp_scaling.py --steps 1 --intervals 15,20,40 --warm
 	$(BIN)/python benchmarks/nmpc_speed.py
