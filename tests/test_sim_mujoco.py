@@ -175,3 +175,19 @@ def test_cli_export_writes_mjcf_and_names_bad_input(tmp_path, capsys):
     assert main(["export", "mujoco", "jumping_leg", "--out", str(tmp_path / "a.txt")]) == 2
     assert main(["export", "mujoco", "jumping_leg", "--out", str(out), "--contact", "q=1"]) == 2
     assert "unknown keys" in capsys.readouterr().err
+
+
+def test_segmented_quadruped_exports_and_stands_in_mujoco():
+    """Section VI's robot (Table II): 11 coordinates, four 1 cm feet, polynomial joint
+    springs through the passive callback; dropped from 0.25 m it lands symmetric, without
+    pitching, and pushes on all four feet."""
+    from eigengait.robots import segmented_quadruped as sq
+
+    system = robots.get("segmented_quadruped")
+    contact = GroundContact(stiffness=1e6, damping=10.0, mu=1.0, radius=0.005)
+    mj = export_mujoco(system, contact=contact, timestep=1e-4, integrator="implicitfast")
+    assert mj.model.nq == 11 and len(mj.foot_geoms) == 4 and mj.force is not None
+    assert mj.model.body_mass[1] == pytest.approx(1.25 + 4 * 0.636)  # shoulders on the trunk
+    run = run_mujoco(mj, system.state_vector(sq.SCENARIOS["drop"]["init"]), 0.15, record_every=100)
+    assert run.x[-1, 1] < 0.2 and np.abs(run.x[:, 2]).max() < 1e-9
+    assert run.F_n[-1].min() > 1.0

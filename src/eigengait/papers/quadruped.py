@@ -459,4 +459,103 @@ def eigenmanifold_trotting(out: Path, *, t_final: float = 3.0) -> tuple[Rows, Fi
     return rows, figs
 
 
-__all__ = ["eigenmanifold_trotting"]
+__all__ = ["eigenmanifold_trotting", "segmented_robot"]
+
+
+def segmented_robot(out: Path) -> tuple[Rows, Figures]:
+    """The segmented robot of Section VI (zoo ``segmented_quadruped``, Table II) and its
+    MuJoCo counterpart: the trunk inertia the paper approximates for planning, the
+    polynomial springs, a passive drop from z = 0.25 m in MuJoCo (figure)."""
+    import casadi as ca
+
+    from eigengait import robots
+    from eigengait.robots import segmented_quadruped as sq
+    from eigengait.sim.mujoco_export import GroundContact, export_mujoco
+    from eigengait.sim.mujoco_run import run_mujoco
+
+    system = robots.get("segmented_quadruped")
+    M = ca.Function("M", [system.x, system.p], [system.mechanics.mass_matrix])
+    # "locking the hips and neglecting the shank masses": the trunk block of M, legs hanging
+    Mb = np.array(M(system.state_vector(), system.parameter_vector({"m_shank": 0.0})))[:3, :3]
+    claim = (
+        "We approximate the inertia matrix of the trunk by locking the hips and neglecting "
+        "the shank masses, resulting in M_b \u2248 diag(4.3, 4.3, 0.1)"
+    )
+    qk = np.linspace(-2.2, 2.2, 401)
+    fit = np.polynomial.polynomial.polyval(qk, sq.radial_fit())
+    exact = (2 * 0.12 * np.cos(qk / 2) - sq.R0) ** 2
+    fit_err = float(sq.K_R / 2 * np.abs(fit - exact).max())
+    contact = GroundContact(stiffness=1e6, damping=10.0, mu=1.0, radius=0.005)
+    mj = export_mujoco(system, contact=contact, timestep=1e-4, integrator="implicitfast")
+    x0 = system.state_vector(sq.SCENARIOS["drop"]["init"])
+    run = run_mujoco(mj, x0, 0.6, record_every=10)
+    fig = "segmented-drop-mujoco.png"
+    _plot_drop(run, out / fig)
+    rows = [
+        row(
+            "trunk mass with the hips locked, shanks neglected [kg]",
+            float(Mb[0, 0]),
+            "4.3",
+            kind="published-number",
+            claim=claim,
+            place="section VI-A, Table II",
+            unit="kg",
+            source="Table II masses in the zoo model's mass matrix",
+        ),
+        row(
+            "trunk pitch inertia with the hips locked, shanks neglected [kg m^2]",
+            float(Mb[2, 2]),
+            "0.1",
+            kind="published-number",
+            claim=claim,
+            place="section VI-A, Table II",
+            unit="kg m^2",
+            source="Table II inertias and a = 16.5 cm in the zoo model's mass matrix",
+            note="about the trunk centre; thighs hanging, centres of mass at mid-link (assumed)",
+        ),
+        row(
+            f"radial spring: largest error of the degree-{sq.DEGREE} polynomial [J]",
+            fit_err,
+            kind="regression",
+            claim="these relationships can be well approximated with 5th to 7th degree polynomials",
+            place="section VI-A",
+            target=2.015e-3,
+            tolerance=1e-5,
+            unit="J",
+            source="least squares over |q_k| <= 2.2 rad (paper silent on the range)",
+        ),
+        row(
+            "MuJoCo passive drop from z = 0.25 m: trunk height after 0.6 s [m]",
+            float(run.x[-1, 1]),
+            kind="regression",
+            claim="the segmented robot stands on its polynomial joint springs in MuJoCo",
+            place="section VI (Fig. 9 model), start z = 0.25 m at rest (VI-C)",
+            target=0.19,
+            tolerance=0.02,
+            unit="m",
+            source="MuJoCo, dt = 1e-4 s, k_p = 1e6, k_d = 10, mu = 1, feet 1 cm",
+            note=f"largest |pitch| {float(np.abs(run.x[:, 2]).max()):.1e} rad; peak foot force "
+            f"{float(run.F_n.max()):.0f} N",
+        ),
+    ]
+    return rows, [fig]
+
+
+def _plot_drop(run, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(2, 1, figsize=(6, 4.5), sharex=True)
+    ax[0].plot(run.t, run.x[:, 1])
+    ax[0].set_ylabel("trunk height z [m]")
+    ax[0].set_title("Segmented quadruped in MuJoCo: passive drop from 0.25 m")
+    ax[1].plot(run.t, run.F_n[:, 0], label="hind feet (each)")
+    ax[1].plot(run.t, run.F_n[:, 2], "--", label="front feet (each)")
+    ax[1].set_ylabel("normal force [N]")
+    ax[1].set_xlabel("time [s]")
+    ax[1].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)

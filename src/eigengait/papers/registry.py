@@ -71,6 +71,7 @@ from eigengait.papers.quadruped import (
     duffing_backbone,
     eigenmanifold_trotting,
     pslip_swing_manifold,
+    segmented_robot,
 )
 
 #: The seed documents whose reproductions ``eigengait reproduce SEED`` runs.
@@ -186,6 +187,14 @@ REPRODUCTIONS: tuple[Reproduction, ...] = (
         TROT_SOURCE,
         ("pslip_quadruped",),
         eigenmanifold_trotting,
+        seed="quadruped",
+    ),
+    Reproduction(
+        "segmented_robot",
+        "Segmented quadruped of Section VI (Table II) and its MuJoCo counterpart",
+        "Calzolari et al., RA-L 2023, section VI, Table II",
+        ("segmented_quadruped",),
+        segmented_robot,
         seed="quadruped",
     ),
     Reproduction(

@@ -22,6 +22,7 @@ _REGISTRY: dict[str, str] = {
     "two_segment_leg": "eigengait.robots.two_segment_leg",
     "pantograph_leg": "eigengait.robots.pantograph_leg",
     "jumping_leg": "eigengait.robots.jumping_leg",
+    "segmented_quadruped": "eigengait.robots.segmented_quadruped",
     "pslip_quadruped": "eigengait.robots.pslip_quadruped",
     "rigid_slip": "eigengait.robots.rigid_slip",
     "lls": "eigengait.robots.lls",
