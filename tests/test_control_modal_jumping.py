@@ -65,14 +65,19 @@ def test_mode_angle_derivative_matches_finite_differences(plant, model):
         assert abs(Z0 @ g0) < 1e-12 and np.linalg.norm(Z0) == pytest.approx(1.0)
 
 
-def test_nullspace_force_is_positive_when_the_leg_is_compressed(plant, model):
-    """Eq. 20 sign: bending the knee beyond the spring rest loads the leg (tau_n > 0)."""
+@pytest.mark.parametrize("knee", [1.0, 0.4, -0.4, -0.89])
+def test_nullspace_force_is_positive_when_the_leg_is_compressed(plant, model, knee):
+    """Eq. 20 sign: bending the knee beyond the spring rest loads the leg (tau_n > 0), for
+    the knee in front of the leg axis (q2 > q1) and behind it (the paper's chi*)."""
     _, _, Z = model.augmented_jacobian()
     f = ca.Function("f", [model.q_j, plant.p], [Z])
-    q = np.array([-0.5, 0.5])
-    compressed = q + np.array([-0.1, 0.1])  # knee angle q2 - q1 grows
+    q = np.array([-knee / 2, knee / 2])
+    compressed = q + 0.1 * np.sign(knee) * np.array([-1.0, 1.0])  # |q2 - q1| grows
     tau = 1.46 * (q - compressed)
     assert float((np.array(f(compressed, plant.parameter_vector())) @ tau)[0]) > 0
+    extended = q - 0.1 * np.sign(knee) * np.array([-1.0, 1.0])
+    tau = 1.46 * (q - extended)
+    assert float((np.array(f(extended, plant.parameter_vector())) @ tau)[0]) < 0
 
 
 @pytest.mark.parametrize("target", [-0.3, 0.0, 0.2, 0.45])
@@ -118,6 +123,8 @@ def test_controller_phases_are_modes_of_the_closed_loop():
         ({"eps_tau_n": 0.0}, "eps_tau_n"),
         ({"k_scale": -1.0}, "k_scale"),
         ({"kalpha": 1.0}, "Did you mean 'k_alpha'"),
+        ({"knee_td": 0.0}, "bent knee"),
+        ({"knee_td": -3.2}, "bent knee"),
     ],
 )
 def test_bad_gains_are_rejected_on_construction(gains, message):

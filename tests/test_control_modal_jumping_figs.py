@@ -8,6 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from eigengait.control.modal_jumping import DROP
 from eigengait.control.modal_jumping_study import (
     ReturnMapRun,
     closed_loop_fixed_point,
@@ -20,9 +21,12 @@ from eigengait.control.modal_jumping_study import (
 from eigengait.errors import ModelError
 from eigengait.papers.modal_matching_fixed_point import (
     PAPER_FIXED_POINTS,
+    PAPER_SETTINGS,
     check_reading,
     relative_shift,
+    stance_symmetry,
     structure,
+    takeoff_angle_of,
     to_paper_coordinates,
 )
 from eigengait.robots import jumping_leg
@@ -195,3 +199,71 @@ def test_fixed_point_shift_under_the_model_error_is_slight(nominal, short_hop):
     a = to_paper_coordinates(run.fixed_point.state_dict(), system)
     b = to_paper_coordinates(fp.state_dict(), system)
     assert 0.0 < relative_shift(a, b) < 0.1 and floq.stable
+
+
+def test_the_captions_fix_the_desired_takeoff_angle_and_the_knee_direction():
+    """At a fixed point of beta(l+1) = beta(l) - k_alpha (alpha_TO - alpha_TO_des) the
+    takeoff angle is the desired one: Fig. 8's chi* gives atan2(0.64, 1.41)."""
+    assert PAPER_SETTINGS["alpha_to_des"] == pytest.approx(0.4260930, abs=1e-7)
+    assert PAPER_SETTINGS["knee_td"] == -0.89  # behind the leg axis
+    # the finding on the captions: Fig. 9's angle is 0.012 rad larger, more than the
+    # rounding of the printed entries allows (+-0.005 on xd_b, zd_b: about +-0.004 rad)
+    a8, a9 = (takeoff_angle_of(PAPER_FIXED_POINTS[f]) for f in ("Fig. 8", "Fig. 9"))
+    assert a9 - a8 == pytest.approx(0.0124, abs=1e-4)
+    rounding = (1.41 + 0.64) * 0.005 / (0.64**2 + 1.41**2)
+    assert a9 - a8 > 2 * rounding
+
+
+@pytest.fixture(scope="module")
+def paper_hop():
+    knee = PAPER_SETTINGS["knee_td"]
+    return hop(4.0, init=dict(DROP, q1=-knee / 2, q2=knee / 2), **PAPER_SETTINGS)
+
+
+def test_hopping_with_the_captions_settings(paper_hop):
+    """The controller with the captions' takeoff angle and knee direction hops forward and
+    converges to the takeoff angle; the gait differs from the paper's (issue 14): slower,
+    and the hip ahead of the foot at touchdown as well as at takeoff."""
+    a = takeoff_angles(paper_hop)
+    assert len(a) >= 15
+    assert np.abs(a[-3:] - PAPER_SETTINGS["alpha_to_des"]).max() < 1e-3
+    chi = to_paper_coordinates(
+        dict(zip(paper_hop.system.state_names, takeoff_states(paper_hop)[-1], strict=True)),
+        paper_hop.system,
+    )
+    ours, paper = structure(chi), structure(PAPER_FIXED_POINTS["Fig. 8"])
+    assert ours.signs_agree and paper.signs_agree and chi[3] < 0  # the knee as the paper's
+    assert 0.4 < np.hypot(chi[4], chi[5]) < 0.7  # caption: 1.55 m/s
+    sym = stance_symmetry(paper_hop)
+    assert sym.offset_td > 0.01 and sym.offset_to > 0.03  # hip ahead of the foot at both
+    assert sym.asymmetry > 0.9
+    assert 0.05 < sym.pushoff_fraction < 0.3  # tau_n reaches eps_tau_n early in stance
+    assert 0.06 < sym.duration < 0.09
+    with pytest.raises(ModelError, match="complete stance"):
+        stance_symmetry(hop(0.03))
+
+
+@pytest.mark.slow
+def test_the_reproduction_rows_of_figs_5_to_9(tmp_path):
+    """The ledger rows of the reproduction (about 2 CPU minutes): the statements hold, every
+    entry of the captions' chi* differs with the unprinted parameters as its cause."""
+    from eigengait.papers.modal_matching import UNPRINTED, modal_jumping_repro
+
+    rows, figs = modal_jumping_repro(tmp_path)
+    by = {r["quantity"]: r for r in rows}
+    assert all((tmp_path / f).exists() for f in figs)
+    assert by["modal_jumping.takeoff_angle (last hop)"]["verdict"] == "reproduced"
+    for label in ("nominal", "k +10 %, m_t -10 %", "k -10 %, m_t +10 %"):
+        r = by[f"modal_jumping.max |multiplier| at takeoff ({label})"]
+        assert r["verdict"] == "reproduced" and r["ours"] < 0.8
+    chi_rows = [r for r in rows if r["quantity"].startswith("modal_jumping.chi* ")][:-1]
+    assert len(chi_rows) == 14 and all(r["kind"] == "published-number" for r in chi_rows)
+    assert {r["verdict"] for r in chi_rows} == {"differs"}
+    assert all(UNPRINTED in r["cause"] for r in chi_rows)
+    knee = by["modal_jumping.chi* q_knee (Fig. 8, ours: nominal)"]
+    assert knee["published"] == "-0.89" and knee["tolerance"] == pytest.approx(0.005)
+    assert -0.6 < knee["ours"] < -0.45
+    sym = by[next(q for q in by if q.startswith("modal_jumping.stance symmetry"))]
+    assert sym["verdict"] == "differs" and "theta_hat" in sym["cause"]
+    shift = by["modal_jumping.chi* shift under the +-10 % model error (largest relative)"]
+    assert shift["verdict"] == "reproduced" and shift["ours"] < 0.1

@@ -30,6 +30,25 @@ def test_every_reference_row_holds():
     assert text.count("\n") == len(rows) + 1 and "NO" not in text
 
 
+def test_every_entry_says_what_it_is():
+    """Issue 13: each entry has its kind, the paper's claim and its place, and what the
+    paper prints (a formula, statement or number), never a value we computed."""
+    from eigengait.papers.ledger import KINDS, printed_precision
+
+    for ref in reference.REFERENCE.values():
+        assert ref.kind in KINDS and ref.kind != "regression", ref.name
+        assert ref.claim and ref.place and ref.printed, ref.name
+        if ref.kind == "published-number" and printed_precision(ref.printed) is not None:
+            assert float(ref.printed) == ref.published, ref.name  # (a vector: its angle, 0)
+    ref = reference.REFERENCE["two_segment.matched_k2_over_k1"]
+    good, bad = reference.ledger_row(ref, 1.0), reference.ledger_row(ref, 1.01)
+    assert good["verdict"] == "reproduced" and bad["verdict"] == "differs"
+    assert good["published"] == "1" and good["target"] == 1.0 and good["tolerance"] == 1e-10
+    assert good["kind"] == "published-number" and good["place"] == "Sect. IV-A"
+    low = reference.ledger_row(reference.REFERENCE["fig4.case2_max_abs_z1"], 1e-6)
+    assert low["compare"] == "at_least" and low["verdict"] == "differs"
+
+
 def test_reference_value_comparisons():
     ref = reference.ReferenceValue("x", 1.0, 1e-3, "", "test")
     assert ref.ok(1.0005) and not ref.ok(1.01) and not ref.ok(float("nan"))

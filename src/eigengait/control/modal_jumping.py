@@ -83,7 +83,7 @@ GAINS = {
     "y_des": (0.0, "rad", "equilibrium mode angle in stance (eq. 21)", None, False),
     "eps_tau_n": (0.15, "Nm", "push-off threshold of the nullspace force tau_n", 0.0, True),
     "theta_hat": (0.5, "rad", "push-off switching amplitude (eq. 23)", 0.0, True),
-    "knee_td": (1.0, "rad", "knee angle q2 - q1 kept by the matching at touchdown", 0.0, True),
+    "knee_td": (1.0, "rad", "knee angle q2 - q1 kept by the matching at touchdown", None, False),
     "k_f": (1.46, "Nm/rad", "flight PD stiffness (leg placement)", 0.0, True),
     "d_f": (0.05, "Nms/rad", "flight PD damping (leg placement)", 0.0, False),
     "k_scale": (1.0, "", "controller's model stiffness / true stiffness", 0.0, True),
@@ -141,14 +141,17 @@ def modal_jumping_controller(
     }
     k = cb.parameter_of_plant("k")
     k_max = plant.parameter_vector()[plant.parameter_names.index("k")] * (
-        math.pi - values["knee_td"]
+        math.pi - abs(values["knee_td"])
     )
-    if values["knee_td"] >= math.pi:
-        raise ModelError(f"knee_td must be below pi (a folded knee), got {values['knee_td']}")
+    if not 0.0 < abs(values["knee_td"]) < math.pi:
+        raise ModelError(
+            f"knee_td must be a bent knee, 0 < |knee_td| < pi (negative: the knee behind the "
+            f"leg axis), got {values['knee_td']}"
+        )
     if values["eps_tau_n"] >= k_max:
         raise ModelError(
             f"eps_tau_n = {values['eps_tau_n']:g} Nm cannot be reached: the springs give at "
-            f"most k (pi - knee_td) = {k_max:.3g} Nm when the leg folds completely"
+            f"most k (pi - |knee_td|) = {k_max:.3g} Nm when the leg folds completely"
         )
     th0_1, th0_2, qtd1, qtd2, beta, _ = cb.states(
         _STATES,

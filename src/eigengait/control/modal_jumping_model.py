@@ -15,7 +15,8 @@ of the hip displacement line of the mode, positive when it leans forward (``+x``
 ``y = atan(w_x / -w_z)``. For a massless leg it is the leg angle (foot ahead of the hip
 positive). ``Z(q_j)`` is the unit row orthogonal to ``dy/dq_j`` (eq. 18), signed so that the
 nullspace force ``tau_n = Z tau_j`` (eq. 20) is positive when the springs push the leg
-longer (weight bearing).
+longer (weight bearing), for a knee bent either way (``q2 > q1``: in front of the leg
+axis; ``q2 < q1``: behind it, the leg of the modal matching paper's chi*).
 
 Everything is symbolic, so the closed loop built from it is an ordinary hybrid system and
 its return maps are differentiated exactly. The derivative ``dy/dq_j`` is CasADi AD of
@@ -85,6 +86,9 @@ class StanceLegModel:
         g_sym = ca.jacobian(y_sym, self.q_j)
         y, g = (ca.substitute(e, self.q_j, q) for e in (y_sym, g_sym))
         Z = ca.horzcat(-g[1], g[0]) / ca.norm_2(g)
+        # a compression bends the knee further, dq ~ sign(q2 - q1) (-1, 1): tau_n > 0 then
+        # for either knee direction (in front of the leg axis, q2 > q1, or behind it)
+        Z = Z * ca.sign((Z[0] - Z[1]) * (q[1] - q[0]))
         return y, g, Z
 
 

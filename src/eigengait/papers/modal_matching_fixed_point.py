@@ -24,11 +24,28 @@ relative knee it agrees with ``atan2(xd_b, zd_b)`` of the printed entries to 0.0
 (Fig. 8) and 0.01 rad (Fig. 9), with an absolute knee angle it misses by 0.18-0.19 rad.
 The magnitude then implies a segment length of about 0.089 m (the jumping leg: 0.08 m).
 
-The paper prints no simulation parameters (masses, lengths, stiffness, gains, threshold,
-switching amplitude, desired takeoff angle; footnote 4 names only the solver and the
-compliant contact model), so the digits of ``chi*`` are not a target: the comparison is
-of the structure (signs, the leg extending along its axis, the size of the shift under
-the +-10 % model error; :func:`structure`).
+What ``chi*`` fixes of the paper's simulation (used by :mod:`eigengait.papers.
+modal_matching`, :data:`PAPER_SETTINGS`): the *desired takeoff angle*, because the
+repetitive law ``beta(l+1) = beta(l) - k_alpha (alpha_TO - alpha_TO_des)`` is at a fixed
+point only with ``alpha_TO = alpha_TO_des``, so ``alpha_TO_des = atan2(0.64, 1.41) = 0.426
+rad`` (from the vertical, forward); and the *knee direction*, bent behind the leg axis
+(``q_knee = -0.89`` relative). Everything else the fixed point depends on is not printed:
+segment lengths, masses and inertias, the joint stiffness (section VI names only "a
+system as depicted in Fig. 2"), the gains ``k_alpha``, ``k_y``, the push-off threshold
+``eps_tau_n`` and switching amplitude ``theta_hat`` (eq. 23), the flight leg placement
+and the nullspace configuration ``z_des`` of eq. 17; footnote 4 names only the solver and
+the compliant contact model of [24] (we use rigid contact). So the entries of ``chi*`` are
+compared one by one (:func:`~eigengait.papers.modal_matching.modal_jumping_repro`), and
+the differences are findings with these causes. :func:`structure` keeps the features
+that do not depend on the digits.
+
+A finding on the captions themselves: Fig. 8 gives ``atan2(xd_b, zd_b) = 0.426 rad``,
+Fig. 9 ``0.439 rad``. An integral repetitive law regulates the takeoff angle to the same
+desired value whatever the controller's model error, so the two should agree to the
+rounding of the entries (+-0.004 rad); they differ by 0.012 rad. The paper's measured
+``alpha_TO`` is "predicted based on the joint velocity just before the takeoff" (section
+V-B); on compliant ground that differs from the hip velocity at the section, which may be
+the reason.
 """
 
 from __future__ import annotations
@@ -138,6 +155,78 @@ def check_reading(chi, plant: HybridSystem) -> ReadingCheck:
         absolute_reading_angle=float(np.arctan2(v_abs[0], v_abs[1])),
         segment_length=float(p["l_1"] * scale),
         hip_height=float(-leg[1] * scale),
+    )
+
+
+def takeoff_angle_of(chi) -> float:
+    """``atan2(xd_b, zd_b)`` of a fixed point in the paper's coordinates [rad]."""
+    chi = np.asarray(chi, dtype=float).ravel()
+    return float(np.arctan2(chi[4], chi[5]))
+
+
+#: What the captions' ``chi*`` fixes of the paper's controller (see the module docstring):
+#: the desired takeoff angle of Fig. 8's fixed point, and the knee bent behind the leg
+#: axis by the caption's takeoff knee angle (the touchdown knee of a symmetric stance:
+#: ASSUMPTION, the nullspace configuration of eq. 17 is not printed).
+PAPER_SETTINGS = {
+    "alpha_to_des": takeoff_angle_of(PAPER_FIXED_POINTS["Fig. 8"]),
+    "knee_td": PAPER_FIXED_POINTS["Fig. 8"][3],
+}
+
+
+@dataclass(frozen=True)
+class StanceSymmetry:
+    """The last complete stance of a hopping run (touchdown to takeoff), for Fig. 5's
+    "symmetric motion of the hip between TD and TO".
+
+    ``offset_td``, ``offset_to``: hip minus foot position, horizontal [m] (a stance
+    symmetric about the foot has ``offset_td = -offset_to``); ``asymmetry``:
+    ``|offset_td + offset_to| / (|offset_td| + |offset_to|)`` (0 mirrored, 1 the hip on
+    the same side of the foot at both events); ``velocity_td`` (before the impact),
+    ``velocity_to``: hip velocity (x, z) [m/s]; ``duration`` [s] and ``pushoff_fraction``:
+    when the push-off fired, as a fraction of the stance.
+    """
+
+    offset_td: float
+    offset_to: float
+    asymmetry: float
+    velocity_td: tuple[float, float]
+    velocity_to: tuple[float, float]
+    duration: float
+    pushoff_fraction: float
+
+
+def stance_symmetry(traj) -> StanceSymmetry:
+    """:class:`StanceSymmetry` of the last complete stance of ``traj`` (a run of the
+    modal jumping closed loop)."""
+    to = traj.event_times("liftoff")
+    td = traj.event_times("touchdown")
+    if len(to) == 0 or not np.any(td < to[-1]):
+        raise ModelError("stance_symmetry needs a run with a complete stance")
+    t_to, t_td = to[-1], td[td < to[-1]][-1]
+    po = traj.event_times("pushoff")
+    po = po[(po > t_td) & (po < t_to)]
+    names = traj.system.state_names
+
+    def sample(t, which):
+        return np.flatnonzero(np.abs(traj.t - t) <= 1e-12 * max(1.0, t))[which]
+
+    hip, foot = traj.output("hip_x"), traj.output("foot_x")
+    i_td, i_pre, i_to = sample(t_td, -1), sample(t_td, 0), sample(t_to, 0)
+    off_td, off_to = float(hip[i_td] - foot[i_td]), float(hip[i_to] - foot[i_to])
+
+    def velocity(i):
+        x = traj.x[i]
+        return float(x[names.index("x_b1d")]), float(x[names.index("x_b2d")])
+
+    return StanceSymmetry(
+        offset_td=off_td,
+        offset_to=off_to,
+        asymmetry=abs(off_td + off_to) / max(abs(off_td) + abs(off_to), 1e-300),
+        velocity_td=velocity(i_pre),
+        velocity_to=velocity(i_to),
+        duration=float(t_to - t_td),
+        pushoff_fraction=float((po[0] - t_td) / (t_to - t_td)) if len(po) else float("nan"),
     )
 
 

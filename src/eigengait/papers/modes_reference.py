@@ -28,7 +28,10 @@ SEED = 20170
 
 @dataclass(frozen=True)
 class ReferenceValue:
-    """One published number and how closely we reproduce it."""
+    """One published value and how closely we reproduce it: ``published`` is the number
+    compared with (the closed form's value, ``0`` for a deviation from it), ``printed``
+    what the paper prints (the formula, statement or number: the ledger's published
+    column), ``kind``, ``claim`` and ``place`` as in :func:`eigengait.papers.ledger.row`."""
 
     name: str
     published: float
@@ -36,6 +39,11 @@ class ReferenceValue:
     unit: str
     source: str
     compare: str = "abs"
+    kind: str = "published-formula"
+    printed: str = ""
+    claim: str = ""
+    place: str = ""
+    tolerance_reason: str = ""
 
     def ok(self, ours: float) -> bool:
         if not np.isfinite(ours):
@@ -275,6 +283,20 @@ def _ref(model, key) -> float:
 
 
 _A = f"{EIGENMODES}"
+_IVA = "Sect. IV-A"
+_VA = "Sect. V-A, Fig. 4"
+# the paper's closed forms, as printed (the ledger's published column of a formula row)
+_EQ12 = "W = [[-1, 1], [1, 1]] (eq. 12)"
+_MATCHED = (
+    "Choosing as design parameters the mass of the legs m_l and the ratio of stiffness k_2/k_1, "
+    "i. e., zeta_1 = (m_l, k_2/k_1), it is found that ideal matching is achieved if m_l = 0 and "
+    "k_2 = k_1, i. e., zeta_1 = (0, 1)."
+)
+_CASE1 = (
+    "In case #1, the motion of the joints q_1 vs. q_2 evolves perfectly along a straight line "
+    "corresponding to the radial mode ... while z_1 and zd_1 are always zero."
+)
+_NUM = "numerical: the closed form holds identically; the tolerance is round-off"
 _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
     (
         ReferenceValue(
@@ -283,23 +305,59 @@ _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
             1e-12,
             "rad",
             f"{_A}, eq. 12 (m_l = 0, k1 = k2)",
+            kind="published-formula",
+            printed=_EQ12,
+            claim="Substituting these design parameters in (9) and (10), and using the result to "
+            "solve the original eigenvalue problem (5) reveals that the eigenvectors W = "
+            "[-1 1; 1 1] (12)",
+            place=f"eq. 12, {_IVA}",
         ),
         _two_segment_closed_forms,
         "eq12",
     ),
     (
-        ReferenceValue("two_segment.eq13_eigenvalue_rel_error", 0.0, 1e-12, "", f"{_A}, eq. 13"),
+        ReferenceValue(
+            "two_segment.eq13_eigenvalue_rel_error",
+            0.0,
+            1e-12,
+            "",
+            f"{_A}, eq. 13",
+            kind="published-formula",
+            printed="lambda_1/2 = k_1 / (m_t l^2 (1 -+ cos(q_2 - q_1))) (eq. 13)",
+            claim="lambda_1/2 = k_1 / (m_t l^2 (1 -+ cos(q_2 - q_1))) (13)",
+            place=f"eq. 13, {_IVA}",
+        ),
         _two_segment_closed_forms,
         "eq13",
     ),
     (
-        ReferenceValue("two_segment.eq18_modal_inertia_rel_error", 0.0, 1e-12, "", f"{_A}, eq. 18"),
+        ReferenceValue(
+            "two_segment.eq18_modal_inertia_rel_error",
+            0.0,
+            1e-12,
+            "",
+            f"{_A}, eq. 18",
+            kind="published-formula",
+            printed="M(z) = diag(1 - cos 2 z_1, 1 + cos 2 z_1) 2 m_t l^2 (eq. 18)",
+            claim="Herein it can be directly seen that the modal inertia as well as the "
+            "elasticity are decoupled.",
+            place=f"eq. 18, {_IVA}, Remark 2",
+        ),
         _two_segment_closed_forms,
         "eq18",
     ),
     (
         ReferenceValue(
-            "two_segment.eq19_modal_elastic_force_rel_error", 0.0, 1e-12, "", f"{_A}, eq. 19"
+            "two_segment.eq19_modal_elastic_force_rel_error",
+            0.0,
+            1e-12,
+            "",
+            f"{_A}, eq. 19",
+            kind="published-formula",
+            printed="dU_e/dz = 2 k_1 z (eq. 19)",
+            claim="(18), (19) reveal that the modal elastic and inertial force are aligned with "
+            "any displacement along the same mode.",
+            place=f"eq. 19, {_IVA}",
         ),
         _two_segment_closed_forms,
         "eq19",
@@ -311,6 +369,10 @@ _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
             1e-10,
             "kg",
             f"{_A}, IV-A, zeta_1 = (0, 1), matched from (0.1 kg, k2 = 3)",
+            kind="published-number",
+            printed="0",
+            claim=_MATCHED,
+            place=_IVA,
         ),
         _two_segment_design,
         "m_l",
@@ -322,6 +384,10 @@ _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
             1e-10,
             "",
             f"{_A}, IV-A, zeta_1 = (0, 1)",
+            kind="published-number",
+            printed="1",
+            claim=_MATCHED,
+            place=_IVA,
         ),
         _two_segment_design,
         "k2_over_k1",
@@ -333,6 +399,12 @@ _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
             1e-12,
             "kg m^2",
             f"{_A}, eq. 20 with the V-A parameters, matched from I1c = 5e-4, alpha = 1.6",
+            kind="published-formula",
+            printed="I_1c + I_3c = (3 m_1 + m_2)/4 l_1^2 + (2 m_1 + m_2)/2 l_1 l_3 - "
+            "(3 m_2 + m_3)/4 l_3^2 + I_2c (eq. 20), at the V-A parameters",
+            claim="From inspection ... (20) ... (21) leads to globally matching, constant "
+            "eigenvectors.",
+            place="eq. 20, Sect. IV-B1, parameters of Sect. V-A",
         ),
         _pantograph_design,
         "I13",
@@ -344,6 +416,11 @@ _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
             1e-10,
             "",
             f"{_A}, eq. 21, beta = 1",
+            kind="published-formula",
+            printed="alpha = beta / (2 - beta) (eq. 21), beta = 1",
+            claim="alpha = beta / (2 - beta) (21) leads to globally matching, constant "
+            "eigenvectors.",
+            place="eq. 21, Sect. IV-B1",
         ),
         _pantograph_design,
         "alpha",
@@ -355,6 +432,11 @@ _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
             1e-12,
             "kg",
             f"{_A}, eq. 24 (Remark 3), by step 3 from m3 = 0.3 kg",
+            kind="published-formula",
+            printed="m_3 = (m_1 l_1 + m_2 (l_1 - l_3)) / l_3 (eq. 24), at the V-A parameters",
+            claim="the parameter family m_3 = (m_1 l_1 + m_2 (l_1 - l_3))/l_3 (24) leads to the "
+            "unidirectional invariance property of modal gravity",
+            place="eq. 24, Remark 3",
         ),
         _pantograph_design,
         "m3",
@@ -366,13 +448,28 @@ _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
             1e-12,
             "rad",
             f"{_A}, eq. 22 at the matched parameters",
+            kind="published-formula",
+            printed="W = [[1, beta/(beta - 2)], [1, 1]] (eq. 22)",
+            claim="it can be seen that also the eigenvectors W = [1 beta/(beta-2); 1 1] (22) of "
+            "the globally matched three-segment leg dynamics are constant.",
+            place="eq. 22, Sect. IV-B1",
         ),
         _pantograph_design,
         "eq22",
     ),
     (
         ReferenceValue(
-            "pantograph.eq23_modal_elastic_force_rel_error", 0.0, 1e-12, "", f"{_A}, eq. 23"
+            "pantograph.eq23_modal_elastic_force_rel_error",
+            0.0,
+            1e-12,
+            "",
+            f"{_A}, eq. 23",
+            kind="published-formula",
+            printed="dU_e/dz = (2 k_lin z_1 / (2 - beta), 2 beta k_lin z_2 / (2 - beta)^2) "
+            "(eq. 23)",
+            claim="the generalized elastic force expressed in these modal coordinates (16) ... "
+            "(23)",
+            place="eq. 23, Sect. IV-B1",
         ),
         _pantograph_design,
         "eq23",
@@ -384,6 +481,11 @@ _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
             1e-8,
             "rad",
             f"{_A}, V-A and Fig. 4a: z1 = 0 for all time (3.3 s)",
+            kind="published-statement",
+            printed="z_1 and zd_1 are always zero (case #1)",
+            claim=_CASE1,
+            place=_VA,
+            tolerance_reason="integrator tolerance (rtol 1e-10) over 3.3 s of simulation",
         ),
         _fig4,
         "z1_1",
@@ -395,13 +497,27 @@ _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
             1e-8,
             "rad/s",
             f"{_A}, V-A and Fig. 4a: zd1 = 0 for all time",
+            kind="published-statement",
+            printed="z_1 and zd_1 are always zero (case #1)",
+            claim=_CASE1,
+            place=_VA,
+            tolerance_reason="integrator tolerance (rtol 1e-10) over 3.3 s of simulation",
         ),
         _fig4,
         "z1d_1",
     ),
     (
         ReferenceValue(
-            "fig4.case1_straightness", 0.0, 1e-8, "", f"{_A}, Fig. 4a: a straight line in (q1, q2)"
+            "fig4.case1_straightness",
+            0.0,
+            1e-8,
+            "",
+            f"{_A}, Fig. 4a: a straight line in (q1, q2)",
+            kind="published-statement",
+            printed="evolves perfectly along a straight line (case #1)",
+            claim=_CASE1,
+            place=_VA,
+            tolerance_reason="integrator tolerance (rtol 1e-10) over 3.3 s of simulation",
         ),
         _fig4,
         "straight_1",
@@ -412,8 +528,13 @@ _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
             1e-5,
             0.0,
             "rad",
-            f"{_A}, Fig. 4b: fully coupled (at least 1000 x the case-1 bound)",
+            f"{_A}, Fig. 4b: fully coupled (bound ours: 1000 x the case-1 bound)",
             "at_least",
+            kind="published-statement",
+            printed="a fully coupled motion of the joints q_1 vs. q_2 results (case #2)",
+            claim="For the case #2, where the elastic parameter alpha violates the condition "
+            "(21) ..., a fully coupled motion of the joints q_1 vs. q_2 results (see, Fig. 4(b)).",
+            place="Sect. V-A, Fig. 4b",
         ),
         _fig4,
         "z1_2",
@@ -425,6 +546,12 @@ _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
             1e-10,
             "",
             f"{MATCHING}, eq. 18: |w - w_des| at the end (two-segment leg)",
+            kind="published-formula",
+            printed="w = w_des (Sect. IV-B), by the recursion below eq. 18",
+            claim="The process of finding a joint configuration q_j such that w = w_des is what "
+            "we call modal matching.",
+            place="modal matching paper, Sect. IV-B and eq. 18",
+            tolerance_reason=_NUM,
         ),
         _matching,
         "eq18",
@@ -436,6 +563,12 @@ _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
             1e-10,
             "",
             f"{MATCHING}, eq. 17: |w - w_des| at the end (jumping-leg stance)",
+            kind="published-formula",
+            printed="w = w_des (Sect. IV-B), by the recursion eq. 17",
+            claim="the recursion (14) converges to a z_inf which minimizes the error "
+            "w_des - w; ... the mode matching algorithm ... (17)",
+            place="modal matching paper, Sect. IV-C, eq. 17",
+            tolerance_reason=_NUM,
         ),
         _matching,
         "eq17",
@@ -447,6 +580,12 @@ _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
             1e-9,
             "rad",
             "Calzolari et al., RA-L 2023, III-C: swing mode tangent to (1, 0, 0)",
+            kind="published-number",
+            printed="v = [1, 0, 0]^T",
+            claim="At the equilibrium configuration, this manifold is tangent to the "
+            "eigenvector v = [1, 0, 0]^T.",
+            place="Calzolari et al. 2023, Sect. III-C",
+            tolerance_reason=_NUM,
         ),
         _pslip,
         "swing",
@@ -458,12 +597,39 @@ _ROWS: list[tuple[ReferenceValue, Callable[[], dict], str]] = [
             1e-7,
             "",
             f"{MATCHING}, Appendix B vs CasADi AD vs finite differences",
+            kind="published-formula",
+            printed="dlambda/dz_i and dw/dz_i of eqs. 25-26 (Appendix B)",
+            claim="the closed-form differentiation of the eigenvector w w.r.t. the variables z "
+            "... can be achieved using the procedure given in the Appendix B.",
+            place="modal matching paper, Remark 1, Appendix B, eqs. 24-26",
+            tolerance_reason="the finite differences of the check: truncation error about 1e-8",
         ),
         _derivatives,
         "max",
     ),
 ]
 REFERENCE: dict[str, ReferenceValue] = {ref.name: ref for ref, _, _ in _ROWS}
+
+
+def ledger_row(ref: ReferenceValue, ours: float, *, quantity: str | None = None, note: str = ""):
+    """The ledger row (:func:`eigengait.papers.ledger.row`) of ``ref`` with our value."""
+    from eigengait.papers.ledger import row
+
+    return row(
+        quantity or ref.name,
+        ours,
+        ref.printed,
+        kind=ref.kind,
+        claim=ref.claim,
+        place=ref.place,
+        target=ref.published,
+        tolerance=None if ref.compare == "at_least" else ref.tolerance,
+        tolerance_reason=ref.tolerance_reason,
+        compare="at_least" if ref.compare == "at_least" else "abs",
+        unit=ref.unit,
+        source=ref.source,
+        note=note,
+    )
 
 
 def reproduce(names: list[str] | None = None) -> list[dict]:
