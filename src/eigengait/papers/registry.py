@@ -48,6 +48,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from eigengait.papers.book.capture_margins import capture_margins_repro
 from eigengait.papers.book.compass_gait import compass_gait, compass_gait_basin
 from eigengait.papers.book.flipflop import flipflop_stability
 from eigengait.papers.book.multiple_shooting import nmpc_rti, ocp_tutorial
@@ -283,6 +284,15 @@ REPRODUCTIONS: tuple[Reproduction, ...] = (
         "Mombaur, Fast Motions 2006 (spec B5, M2-M3)",
         ("flipflop",),
         flipflop_stability,
+        seed="book",
+    ),
+    Reproduction(
+        "capture_margins",
+        "Capture points and N-step capture regions of the LIP (eqs. 10-18)",
+        "Pratt and Tedrake, Fast Motions 2006",
+        ("lip",),
+        capture_margins_repro,
+        cheap=False,
         seed="book",
     ),
 )

@@ -33,6 +33,7 @@ _REGISTRY: dict[str, str] = {
     "modal_quadruped": "eigengait.robots.modal_quadruped",
     "cart_pendulum": "eigengait.robots.cart_pendulum",
     "flipflop": "eigengait.robots.flipflop",
+    "lip": "eigengait.robots.lip",
 }
 
 
