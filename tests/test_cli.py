@@ -429,7 +429,14 @@ TINY = {
 }
 
 
-@pytest.mark.parametrize("key", [r.key for r in demo_reproductions.REPRODUCTIONS])
+# reproductions with rows that differ from the paper (findings, issue 14), asserted row by
+# row in their own tests
+ROW_BY_ROW = {"modal_jumping": "tests/test_control_modal_jumping_figs.py (slow)"}
+
+
+@pytest.mark.parametrize(
+    "key", [r.key for r in demo_reproductions.REPRODUCTIONS if r.key not in ROW_BY_ROW]
+)
 def test_demo_reproduction_rows_and_figures(tmp_path, key):
     """Every reproduction computes rows that hold (a value, a published value or
     statement, a pass flag) and writes its figures."""
@@ -440,7 +447,8 @@ def test_demo_reproduction_rows_and_figures(tmp_path, key):
         (r["quantity"], r["ours"]) for r in rec["rows"] if not r["ok"]
     ]
     for r in rec["rows"]:
-        assert r["ours"] is not None and r["published"] is not None and r["source"], r
+        assert r["ours"] is not None and r["source"], r
+        assert (r["published"] is None) == (r["kind"] == "regression"), r
         if r["compare"] != "check":
             assert np.isfinite(r["ours"]), r
     assert rec["figures"]
