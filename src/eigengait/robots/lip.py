@@ -16,7 +16,7 @@ REFERENCE: dict = {}
 OPTIONS: dict = {}
 DRAWING = [["foot", "com"]]
 SCENARIOS = {
-    "slowing_down": dict(init={"x": 0.0, "xd": 0.8, "p": 0.0}, t_final=3.0, min_events=3),
+    "slowing_down": dict(init={"x": -0.1, "xd": 0.8, "p": 0.0}, t_final=3.0, min_events=3),
 }
 
 
