@@ -77,3 +77,31 @@ def test_gait_family_round_trip(tmp_path):
         assert back.multipliers.dtype == fam.multipliers.dtype
         assert back.bifurcations == fam.bifurcations
     assert "array(" in repr(fam) or len(fam.values) <= 6
+
+
+def test_study_dataset_carries_units_long_names_and_roles(tmp_path, monkeypatch):
+    """CF attributes from the model's names and units; diagnostics drawn apart, axes in
+    words with units."""
+    import shutil
+    from pathlib import Path
+
+    from eigengait.report import write_report
+    from eigengait.studies import open_results, run_study
+
+    root = Path(__file__).resolve().parents[1]
+    shutil.copytree(root / "examples", tmp_path / "examples")
+    monkeypatch.chdir(tmp_path)
+    text = (tmp_path / "examples" / "my_hopper_study.toml").read_text()
+    text = text.replace("n = 4", "n = 2").replace("n = 3", "n = 1")
+    text = text.replace(
+        'keep = ["stable", "spectral_radius", "period", "z_z"]',
+        'keep = ["spectral_radius", "z_z", "residual", "iterations"]',
+    )
+    run_study(text, tmp_path / "s", executor="local", progress=False)
+    ds = open_results(tmp_path / "s")
+    assert ds["F"].attrs == {"long_name": "thrust while the leg extends (F)", "units": "N"}
+    assert ds["z_z"].attrs["units"] == "m" and ds["z_z"].attrs["role"] == "result"
+    assert ds["residual"].attrs["role"] == "diagnostic"
+    page = Path(write_report(tmp_path / "s", tmp_path / "rep")["page"]).read_text()
+    assert "Solver diagnostics" in page and "my-hopper-map-diagnostic-residual.png" in page
+    assert "<td>fixed point: z</td><td>m</td>" in page

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from eigengait.report.html import figures, page, table
+from eigengait.studies.metadata import label
 from eigengait.viz.maps import plot_metric_map  # noqa: F401 - the study figures' map
 
 
@@ -43,9 +44,12 @@ def study_section(dataset, files: Sequence[str]) -> str:
     for m in metrics:
         v = dataset[m].values[status == 1]
         fin = v[np.isfinite(v)]
+        attrs = dataset[m].attrs
         rows.append(
             [
                 m,
+                attrs.get("long_name", ""),
+                attrs.get("units", ""),
                 int(fin.size),
                 float(fin.min()) if fin.size else "",
                 float(fin.mean()) if fin.size else "",
@@ -73,9 +77,11 @@ def study_section(dataset, files: Sequence[str]) -> str:
 dimensions {esc(dims)}: {int((status == 1).sum())} of {status.size} points ok,
 {int((status == 2).sum())} failed, {int((status == 0).sum())} pending.</p>
 <h2>Metrics</h2>
-{table(["metric", "points", "min", "mean", "max"], rows)}
+{table(["metric", "meaning", "unit", "points", "min", "mean", "max"], rows)}
 <h2>Figures</h2>
-{figures(files)}
+{figures([f for f in files if "-diagnostic-" not in f])}
+<h3>Solver diagnostics</h3>
+{figures([f for f in files if "-diagnostic-" in f]) or "<p>none</p>"}
 <h2>Failed points</h2>
 {table(["point", "reason"], fail_rows) if fail_rows else "<p>none</p>"}
 {"<p>(first 50 shown)</p>" if len(failed) > 50 else ""}
@@ -108,29 +114,33 @@ def study_figures(dataset, out: Path, *, stem: str) -> list[str]:
 
     grid = [d for d in dataset["status"].dims if d in dataset.coords and d != "sample"]
     files = []
-    for var in [*_metrics(dataset), "status"]:
+    metrics = _metrics(dataset)
+    diagnostic = [m for m in metrics if dataset[m].attrs.get("role") == "diagnostic"]
+    for var in [*(m for m in metrics if m not in diagnostic), "status", *diagnostic]:
         da = dataset[var]
-        fig, ax = plt.subplots(figsize=(5.2, 4.0))
+        small = var in diagnostic
+        fig, ax = plt.subplots(figsize=(3.6, 2.8) if small else (5.6, 4.2))
         if len(grid) >= 2:
             sub = da.isel({d: 0 for d in da.dims if d not in grid[:2]})
             x, y = dataset[grid[1]].values, dataset[grid[0]].values
             mesh = ax.pcolormesh(x, y, sub.transpose(grid[0], grid[1]).values, shading="nearest")
-            fig.colorbar(mesh, ax=ax, label=var)
-            ax.set_xlabel(grid[1])
-            ax.set_ylabel(grid[0])
+            fig.colorbar(mesh, ax=ax, label=label(da))
+            ax.set_xlabel(label(dataset[grid[1]]))
+            ax.set_ylabel(label(dataset[grid[0]]))
         elif len(grid) == 1 and "sample" not in da.dims:
             ax.plot(dataset[grid[0]].values, da.values, "o-", ms=3)
-            ax.set_xlabel(grid[0])
-            ax.set_ylabel(var)
+            ax.set_xlabel(label(dataset[grid[0]]))
+            ax.set_ylabel(label(da))
         else:
             vals = np.asarray(da.values, dtype=float).ravel()
             vals = vals[np.isfinite(vals)]
             ax.hist(vals, bins=max(5, min(40, vals.size // 3 or 1)))
-            ax.set_xlabel(var)
+            ax.set_xlabel(label(da))
             ax.set_ylabel("points")
-        ax.set_title("status (0 pending, 1 ok, 2 failed)" if var == "status" else var)
+        title = "status (0 pending, 1 ok, 2 failed)" if var == "status" else label(da)
+        ax.set_title(title, fontsize=8 if small else 10)
         fig.tight_layout()
-        name = f"{stem}-{var}.png"
+        name = f"{stem}-diagnostic-{var}.png" if small else f"{stem}-{var}.png"
         fig.savefig(out / name, dpi=90)
         plt.close(fig)
         files.append(name)

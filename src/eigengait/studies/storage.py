@@ -256,7 +256,20 @@ def build_dataset(study: Study, records: Mapping[int, Mapping], manifest: Mappin
         "created": manifest.get("created", ""),
         "consolidated": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    return _with_metadata(xr.Dataset(data, coords=coords, attrs=attrs), study)
+
+
+def _with_metadata(ds, study: Study):
+    """Units, long names and roles of the coordinates and metrics (CF conventions), from
+    the model's declared names and units (:mod:`eigengait.studies.metadata`)."""
+    from eigengait.robots.loading import build_model
+    from eigengait.studies.metadata import annotate, describe
+
+    try:
+        system = build_model(study.model, {k: str(v) for k, v in study.options.items()})[0]
+    except Exception:  # the data stand without their labels; the study already validated
+        return ds
+    return annotate(ds, describe(study, system))
 
 
 def consolidate(root: Path, study: Study, manifest: Mapping, records=None):
