@@ -186,3 +186,23 @@ def test_figures(slip_grid, cg, tmp_path):
     fam = continue_gait_family(pm, fp, "phid", (-0.3, 0.1))
     fig = plot_gait_family(fam, tmp_path / "fam.png", coordinate="thetad", names=["cg"])
     assert len(fig.axes) == 3
+
+
+def test_failed_points_settle_by_simulation():
+    """Newton from a far guess fails within 4 iterations; settling by 30 returns from the
+    guess and trying again finds the same gaits as Newton from a good guess."""
+    from pathlib import Path
+
+    from eigengait import robots
+    from eigengait.orbits.newton import NewtonOptions
+
+    model = Path(__file__).resolve().parents[1] / "examples" / "my_hopper.py"
+    pm = PoincareMap(robots.get(f"{model}:build"), "apex")
+    axes = (("F", [12.0, 16.0]), ("c", [2.0]))
+    quick = NewtonOptions(max_iter=4)
+    far = stability_map(pm, *axes, guess={"z": 20.0}, options=quick)
+    assert not (far.status == CONVERGED).any() and far.stats["settled"] == 0
+    settled = stability_map(pm, *axes, guess={"z": 20.0}, options=quick, settle=30)
+    good = stability_map(pm, *axes, guess={"z": 1.0})
+    assert (settled.status == CONVERGED).all() and settled.stats["settled"] == 2
+    assert np.allclose(settled.Z, good.Z, atol=1e-8)

@@ -81,8 +81,16 @@ def register(subparsers) -> None:
         metavar="N",
         help="check every fixed point by N forward returns",
     )
+    p.add_argument(
+        "--settle-returns",
+        type=int,
+        default=0,
+        metavar="N",
+        help="where Newton from the guess fails, settle by N returns from the guess and "
+        "try again (default 0: off)",
+    )
     p.add_argument("--compile", action="store_true", help="compile the map to C (cached)")
-    p.add_argument("--out", metavar="FILE", help="write the dataset (.json or .npz)")
+    p.add_argument("--out", metavar="FILE", help="write the dataset (.json, .zarr, .nc or .npz)")
     p.add_argument("--plot", metavar="PNG", help="write the figure")
     p.set_defaults(func=cmd_stability_map)
     p = subparsers.add_parser("basin", help="basin of attraction of a periodic gait")
@@ -453,6 +461,7 @@ def cmd_stability_map(args: argparse.Namespace) -> tuple[dict, str]:
         fix=fix,
         options=_newton_options(args),
         forward_steps=args.forward,
+        settle=args.settle_returns,
     )
     payload = {
         "model": system.name,

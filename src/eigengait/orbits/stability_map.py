@@ -119,6 +119,7 @@ def stability_map(
     perturbation: float = 1e-4,
     conserved: Sequence[str] | None = None,
     margin: float = 1e-6,
+    settle: int = 0,
     progress: bool | None = None,
 ) -> StabilityMap:
     """Fixed points and their stability over the grid ``x[1] x y[1]``.
@@ -126,9 +127,15 @@ def stability_map(
     ``x = ("k", values)``, ``y = ("alpha0", values)``: parameter names or keys of
     ``fix``; ``guess`` is the start of every point (reduced coordinates, a state mapping
     or a :class:`FixedPoint`); the other arguments as in
-    :func:`~eigengait.orbits.newton.find_fixed_point`; ``progress``: a bar of the points
-    settled (see :mod:`eigengait.progress`).
+    :func:`~eigengait.orbits.newton.find_fixed_point`; ``settle``: where Newton from the
+    guess fails, iterate the return map ``settle`` times from the guess (settling by
+    simulation onto an attracting gait) and run Newton again from there; the points found
+    so are counted in ``stats["settled"]`` (a failed point is "Newton did not converge",
+    not "no gait"); ``progress``: a bar of the points settled (see
+    :mod:`eigengait.progress`).
     """
+    if settle < 0:
+        raise ModelError(f"stability_map: settle must be >= 0, got {settle}")
     opts = options or NewtonOptions()
     fix = dict(fix or {})
     (xn, xv), (yn, yv) = x, y
@@ -154,6 +161,25 @@ def stability_map(
     Z0 = np.tile(initial_z(pmap, guess), (n, 1))
     with bar(progress, total=n, desc="stability map: Newton", unit="point") as pbar:
         Z, A, T, status, stats = _batched_newton(pmap, fixes, Z0, P, V, opts, pbar)
+    stats["settled"] = 0
+    redo = np.flatnonzero(status != CONVERGED)
+    if settle > 0 and redo.size:
+        Zs, alive = Z0[redo].copy(), np.ones(redo.size, dtype=bool)
+        for _ in range(settle):
+            k = np.flatnonzero(alive)
+            if k.size == 0:
+                break
+            Zn, _, ok = pmap.batch(Zs[k], P[redo[k]])
+            alive[k[~ok]] = False
+            Zs[k[ok]] = Zn[ok]
+        stats["map_evaluations"] += settle * redo.size
+        k = redo[alive]
+        if k.size:
+            Z2, A2, T2, st2, s2 = _batched_newton(pmap, fixes, Zs[alive], P[k], V[k], opts)
+            Z[k], A[k], T[k], status[k] = Z2, A2, T2, st2
+            for key in ("iterations", "jacobian_evaluations", "map_evaluations"):
+                stats[key] += s2[key]
+            stats["settled"] = int((st2 == CONVERGED).sum())
     m, mus, rho, stable = _multipliers(pmap, fixes, Z, P, A, status, conserved, margin)
     attracts = np.zeros(n, dtype=bool)
     if forward_steps > 0:
