@@ -31,6 +31,7 @@ test-slow: $(BIN)/eigengait
 # every benchmark prints its ratio against a baseline run in the same process (quiet machine)
 bench: $(BIN)/eigengait
 	$(BIN)/python benchmarks/sim_speed.py
+	nice $(BIN)/python benchmarks/heyoka_speed.py
 	$(BIN)/python benchmarks/orbit_speed.py
 	$(BIN)/python benchmarks/manifold_speed.py
 	$(BIN)/python benchmarks/control_speed.py

@@ -212,3 +212,21 @@ def test_event_not_reached_and_zeno_are_reported_with_partial_runs(slip):
         simulate(ball, t_final=10.0, options=SimOptions(backend="heyoka", max_events=20))
     assert err.value.status == "zeno"
     assert len(err.value.partial.events) == 20
+
+
+def test_casadi_flowmap_buffers_and_state_only_jacobian_match_plain_calls():
+    ball = robots.get("bouncing_ball")
+    fm = FlowMap(ball, t_final=1.5, options=SimOptions(rtol=1e-10, atol=1e-10))
+    x0, p, u = ball.state_vector({"z": 1.3}), ball.parameter_vector(), ball.input_vector()
+    plain = [np.array(v, dtype=float) for v in fm.function(x0, p, u)]
+    r = fm(x0)  # through the zero-copy buffers
+    np.testing.assert_array_equal(r.final_state, plain[0].ravel())
+    assert r.t_final == plain[1].item() and len(r.events) == 2
+    full = fm.jacobian(x0)
+    only = fm.jacobian(x0, wrt_params=False)
+    np.testing.assert_allclose(only[2], full[2], rtol=1e-12, atol=1e-14)
+    assert only[3].shape == (ball.nx, 0)
+    X0 = np.array([[1.3, 0.0], [0.9, 0.5]])
+    XF, _, ok = fm.batch(X0)  # the map of the Function: same numbers as single calls
+    assert ok.all()
+    np.testing.assert_allclose(XF[1], fm(X0[1]).final_state, rtol=1e-14)

@@ -29,6 +29,7 @@ import numpy as np
 
 from eigengait.errors import ModelError, SimulationError
 from eigengait.model.hybrid import HybridSystem
+from eigengait.sim.casadi_buffer import buffered
 from eigengait.sim.codegen import compile_function
 from eigengait.sim.segment import QuietEventNotice, SimOptions, build_segment
 from eigengait.sim.simulate import DEFAULT_T_MAX
@@ -160,19 +161,31 @@ class FlowMap:
     @functools.cached_property
     def jacobian_function(self) -> ca.Function:
         """``(x0, p, u) -> (xf, tf, dxf_dx0, dxf_dp, dtf_dx0, dtf_dp, reached)``."""
+        return self._jacobian_function(True)
+
+    @functools.lru_cache(maxsize=2)  # noqa: B019 - FlowMap objects are long-lived
+    def _jacobian_function(self, wrt_params: bool) -> ca.Function:
+        """The Jacobian Function, with respect to ``x0`` and ``p`` or (cheaper to build
+        and to run when the parameters are fixed) to ``x0`` only (``dxf_dp`` and
+        ``dtf_dp`` are then empty)."""
         f = self.symbolic
         x0, p, u = f.mx_in()
         out = f(x0, p, u)
         y = ca.vertcat(out[0], out[1])
         with QuietEventNotice():
-            J = ca.jacobian(y, ca.vertcat(x0, p))
+            J = ca.jacobian(y, ca.vertcat(x0, p) if wrt_params else x0)
         nx = self.system.nx
         fn = ca.Function(
-            f"{f.name()}_jac",
+            f"{f.name()}_jac{'' if wrt_params else '_x0'}",
             [x0, p, u],
             [out[0], out[1], J[:nx, :nx], J[:nx, nx:], J[nx, :nx], J[nx, nx:], out[4]],
         )
         return compile_function(fn) if self.compiled else fn
+
+    @functools.lru_cache(maxsize=4)  # noqa: B019
+    def _fast(self, fn: ca.Function):
+        """``fn`` called through CasADi's zero-copy buffers (:mod:`.casadi_buffer`)."""
+        return buffered(fn)
 
     # -- evaluation --------------------------------------------------------------------
     @functools.cached_property
@@ -212,7 +225,8 @@ class FlowMap:
             ev = np.array([e[0] for e in r.events], dtype=int)
             te = np.array([e[1] for e in r.events])
             return FlowMapResult(r.x, r.t, ev, te, ok)
-        xf, tf, ev, te, reached = (np.array(v, dtype=float) for v in self.function(x0, p, u))
+        out = self._fast(self.function)(x0, p, u)
+        xf, tf, ev, te, reached = (np.asarray(v, dtype=float) for v in out)
         ok = bool(reached.item() > 0.5)
         self._check(ok, throw)
         ev = ev.ravel().round().astype(int)
@@ -220,9 +234,9 @@ class FlowMap:
         return FlowMapResult(xf.ravel(), float(tf.item()), ev[taken], te.ravel()[taken], ok)
 
     def jacobian(self, x0, p=None, u=None, *, throw: bool = True, wrt_params: bool = True):
-        """Exact ``(xf, tf, dxf_dx0, dxf_dp, dtf_dx0, dtf_dp)``. On the heyoka backend
-        ``wrt_params=False`` integrates the variational equations of the state only
-        (about half the work; ``dxf_dp``, ``dtf_dp`` are then empty)."""
+        """Exact ``(xf, tf, dxf_dx0, dxf_dp, dtf_dx0, dtf_dp)``. ``wrt_params=False``:
+        derivatives with respect to ``x0`` only (about half the work; ``dxf_dp``,
+        ``dtf_dp`` are then empty)."""
         x0, p, u = self._args(x0, p, u)
         if self._heyoka is not None:
             r = self._heyoka.run(x0, p, u, sensitivities=True, wrt_params=wrt_params)
@@ -231,7 +245,8 @@ class FlowMap:
             if self.until is None:
                 Jt = np.zeros_like(Jt)
             return r.x, r.t, J[:, :nx], J[:, nx:], Jt[:nx], Jt[nx:]
-        out = [np.array(v, dtype=float) for v in self.jacobian_function(x0, p, u)]
+        fn = self._jacobian_function(wrt_params)
+        out = [np.asarray(v, dtype=float) for v in self._fast(fn)(x0, p, u)]
         self._check(bool(out[6].item() > 0.5), throw)
         return (
             out[0].ravel(),
@@ -244,10 +259,10 @@ class FlowMap:
 
     @functools.lru_cache(maxsize=8)  # noqa: B019 - FlowMap objects are long-lived
     def batched(self, n: int) -> ca.Function:
-        """The flow map over ``n`` columns of inputs (``Function.map``, serial), compiled
-        when the flow map is."""
-        fm = self.symbolic.map(n)
-        return compile_function(fm) if self.compiled else fm
+        """The flow map over ``n`` columns of inputs (``Function.map``, serial). When the
+        flow map is compiled this maps the compiled library itself, so a new batch size
+        never runs the C compiler again (and costs the same per run)."""
+        return self.function.map(n)
 
     def batch(self, X0, P=None, U=None, *, throw: bool = True):
         """Evaluate for many initial states (rows of ``X0``) and parameter sets.
