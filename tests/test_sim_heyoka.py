@@ -230,3 +230,22 @@ def test_casadi_flowmap_buffers_and_state_only_jacobian_match_plain_calls():
     XF, _, ok = fm.batch(X0)  # the map of the Function: same numbers as single calls
     assert ok.all()
     np.testing.assert_allclose(XF[1], fm(X0[1]).final_state, rtol=1e-14)
+
+
+def test_study_analyses_run_on_the_heyoka_backend(slip):
+    from eigengait.studies.analyses import Point, get_analysis
+
+    orbit = get_analysis("orbit")
+    settings = {"section": "apex", "guess": {"y": 1.0, "vx": 5.0, "vy": 0.0}, "tol": 1e-9}
+    out = {}
+    for backend in ("casadi", "heyoka"):
+        s = {**settings, "fix": {"energy": 80.0 * (0.5 * 25.0 + 9.81)}, "backend": backend}
+        orbit.validate(slip, s)
+        ctx = orbit.context(slip, s)
+        assert ctx.options.backend == backend
+        params = slip.as_dict("parameter", slip.parameter_vector())
+        out[backend] = orbit.function(Point(0, {}, params, {}, slip, s, ctx))
+    for key in ("period", "spectral_radius", "z_y", "z_vx"):
+        assert abs(out["heyoka"][key] - out["casadi"][key]) < 1e-7 * max(1, abs(out["casadi"][key]))
+    with pytest.raises(ValueError, match="unknown backend 'julia'"):
+        orbit.validate(slip, {**settings, "backend": "julia"})

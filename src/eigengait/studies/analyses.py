@@ -203,6 +203,14 @@ def _simulate_validate(system, settings) -> None:
         raise ValueError("analysis: give exactly one of t_final and until")
     if settings.get("method", "erk") not in ("erk", "rosenbrock", "cvodes", "idas", "rk"):
         raise ValueError(f"analysis.method: unknown method {settings['method']!r}")
+    _backend_validate(settings)
+
+
+def _backend_validate(settings) -> None:
+    if settings.get("backend", "casadi") not in ("casadi", "heyoka"):
+        raise ValueError(
+            f"analysis.backend: unknown backend {settings['backend']!r}; valid: casadi, heyoka"
+        )
 
 
 def simulate_point(point: Point) -> dict[str, float]:
@@ -215,7 +223,7 @@ def simulate_point(point: Point) -> dict[str, float]:
         point.system,
         {**s.get("init", {}), **point.state},
         params=point.params,
-        options=SimOptions(method=s.get("method", "erk")),
+        options=SimOptions(method=s.get("method", "erk"), backend=s.get("backend", "casadi")),
         **kw,
     )
     out = {"t_final": float(traj.t_final), "events": float(len(traj.events))}
@@ -226,6 +234,7 @@ def simulate_point(point: Point) -> dict[str, float]:
 # -- orbit ------------------------------------------------------------------------------------
 def _orbit_prepare(system, settings):
     from eigengait.orbits import PoincareMap
+    from eigengait.sim import SimOptions
 
     return PoincareMap(
         system,
@@ -234,6 +243,7 @@ def _orbit_prepare(system, settings):
         coordinates=settings.get("coordinates"),
         t_max=float(settings.get("t_max", 20.0)),
         compile=bool(settings.get("compile", False)),
+        options=SimOptions(backend=settings.get("backend", "casadi")),
     )
 
 
@@ -251,6 +261,7 @@ def _orbit_validate(system, settings) -> None:
         if not SETTING_TYPES["numbers"](state):
             raise ValueError(f"analysis.fix_output_at.{out}: expected a table of state values")
         _names(system, "state", f"fix_output_at.{out}", state, system.state_names)
+    _backend_validate(settings)
     if settings.get("forward_steps", 0) < 0:
         raise ValueError("analysis.forward_steps: must be >= 0")
     _orbit_prepare(system, settings)  # raises on an unknown section or a bad guess
@@ -322,6 +333,7 @@ register_analysis(
         "until": "string",
         "t_max": "number",
         "method": "string",
+        "backend": "string",
     },
     validate=_simulate_validate,
     doc="one simulation: final time, event count and final state",
@@ -343,6 +355,7 @@ register_analysis(
         "forward_steps": "integer",
         "perturbation": "number",
         "compile": "bool",
+        "backend": "string",
     },
     prepare=_orbit_prepare,
     validate=_orbit_validate,
