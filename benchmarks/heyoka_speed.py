@@ -267,10 +267,12 @@ def row(what, res, hand="hand", scale=1.0, unit="us", err=None):
 
 COLD = """
 import time, resource, sys
-t0 = time.perf_counter(); c0 = time.process_time()
+t0 = time.perf_counter()
 import numpy as np
 {body}
-print(time.perf_counter() - t0, time.process_time() - c0, t_first, t_jac)
+ru = [resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)]
+cpu = sum(r.ru_utime + r.ru_stime for r in ru)  # the process and its compilers
+print(time.perf_counter() - t0, cpu, t_first, t_jac)
 """
 COLD_EG = """
 from eigengait import robots
@@ -379,15 +381,20 @@ def main() -> None:
     # warm-up: every compilation outside the timings
     hand.stride(START), hand.stride_jacobian(START), hand.stride_batch(X0[:8])
     fh(START), fh.jacobian(START, wrt_params=False), fh.batch(X0[:8])
-    fc(START), fc.jacobian(START), fc.batch(X0)
+    fc(START), fc.jacobian(START), fc.jacobian(START, wrt_params=False), fc.batch(X0)
     print(f"SLIP apex-to-apex stride, rtol = atol = {TOL:g}; CPU time, median of {args.rounds}")
     print("interleaved rounds; ratio = contender / heyoka by hand (< 1: faster than by hand)\n")
 
     R = args.rounds
+    p0, u0 = slip.parameter_vector(), slip.input_vector()
+    # "casadi before": the call as FlowMap made it before issue 16 (plain Function call)
     res = interleaved(
         {"hand": lambda: hand.stride(START)[0], "heyoka": lambda: fh(START).final_state,
-         "casadi": lambda: fc(START).final_state}, 5 * R)  # fmt: skip
-    err = max(np.abs(res[k][1] - res["hand"][1]).max() for k in ("heyoka", "casadi"))
+         "casadi": lambda: fc(START).final_state,
+         "casadi before": lambda: np.array(fc.function(START, p0, u0)[0]).ravel()},
+        5 * R,
+    )  # fmt: skip
+    err = max(np.abs(res[k][1] - res["hand"][1]).max() for k in res if k != "hand")
     row("one stride", res, scale=1e6, err=err)
 
     res = interleaved(
@@ -400,7 +407,10 @@ def main() -> None:
         {"hand": lambda: hand.stride_jacobian(START)[2],
          "heyoka": lambda: fh.jacobian(START, wrt_params=False)[2],
          "heyoka (x0 and p)": lambda: fh.jacobian(START)[2],
-         "casadi": lambda: fc.jacobian(START)[2]}, 5 * R)  # fmt: skip
+         "casadi": lambda: fc.jacobian(START, wrt_params=False)[2],
+         "casadi before": lambda: np.array(fc.jacobian_function(START, p0, u0)[2])},
+        5 * R,
+    )  # fmt: skip
     err = max(np.abs(res[k][1] - res["hand"][1]).max() for k in res if k != "hand")
     row("exact Jacobian d x_apex/d x0", res, scale=1e6, err=err)
     t_stride = statistics.median(timed(lambda: fh(START))[0] for _ in range(5 * R))
@@ -465,7 +475,10 @@ def main() -> None:
                 "heyoka": (eg_h, None),
                 "casadi compiled": (eg_c, {"EIGENGAIT_CACHE": tmp}),
             }
-            print("\nfirst call on an empty cache (fresh process: imports, build, compile; wall s)")
+            print(
+                "\nfirst call on an empty cache (fresh process: imports, build, compile; wall "
+                "time on a loaded machine, and CPU time of the process and its compilers)"
+            )
             for name, (body, env) in cold.items():
                 rounds = 1 if name.startswith("casadi") else args.cold_rounds
                 outs = []

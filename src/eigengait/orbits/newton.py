@@ -19,6 +19,7 @@ of the book's chapters (spec M2; Wisse et al. use it to 1e-9 on the compass gait
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -109,6 +110,27 @@ class FixedPoint:
         }
 
 
+@functools.lru_cache(maxsize=64)
+def _fix_function(sys_, mode: str, names: tuple[str, ...]) -> ca.Function:
+    """``(x, p, u) -> (h, dh/dx, dh/dp)`` of the named states or outputs (built once per
+    system, mode and names: a fixed-point search builds its conditions on every call)."""
+    exprs = []
+    for name in names:
+        if name in sys_.state_names:
+            exprs.append(sys_.x[sys_.state_names.index(name)])
+        elif name in sys_.output_names(mode):
+            out = sys_.modes[mode].outputs.get(name, sys_.outputs.get(name))
+            exprs.append(ca.substitute(out, sys_.t, 0))
+        else:
+            raise unknown_name(
+                "state or output", name, [*sys_.state_names, *sys_.output_names(mode)]
+            )
+    h = ca.vertcat(*exprs) if exprs else ca.SX(0, 1)
+    return ca.Function(
+        "fix", [sys_.x, sys_.p, sys_.u], [h, ca.jacobian(h, sys_.x), ca.jacobian(h, sys_.p)]
+    )
+
+
 class FixConditions:
     """Extra equations ``h_j(x, p) = v_j`` on the section state: states or outputs by
     name. ``evaluate(x, p) -> (h (m,), dh/dx (m, nx), dh/dp (m, np))``."""
@@ -117,21 +139,7 @@ class FixConditions:
         sys_ = pmap.system
         self.names = tuple(fix or ())
         self.targets = np.array([float(v) for v in (fix or {}).values()])
-        exprs = []
-        for name in self.names:
-            if name in sys_.state_names:
-                exprs.append(sys_.x[sys_.state_names.index(name)])
-            elif name in sys_.output_names(pmap.mode):
-                out = sys_.modes[pmap.mode].outputs.get(name, sys_.outputs.get(name))
-                exprs.append(ca.substitute(out, sys_.t, 0))
-            else:
-                raise unknown_name(
-                    "state or output", name, [*sys_.state_names, *sys_.output_names(pmap.mode)]
-                )
-        h = ca.vertcat(*exprs) if exprs else ca.SX(0, 1)
-        self._fn = ca.Function(
-            "fix", [sys_.x, sys_.p, sys_.u], [h, ca.jacobian(h, sys_.x), ca.jacobian(h, sys_.p)]
-        )
+        self._fn = _fix_function(sys_, pmap.mode, self.names)
         self._u = pmap.inputs
         self.scale = np.maximum(1.0, np.abs(self.targets))
 

@@ -309,7 +309,7 @@ def run(
             res = (
                 ta.propagate_until(horizon, max_steps=max_steps, c_output=True)
                 if dense
-                else ta.propagate_until(horizon, max_steps=max_steps)
+                else ta.propagate_until(horizon, max_steps)  # (a keyword costs 4 us)
             )
             code = res[0].value
             out.steps += res[3]

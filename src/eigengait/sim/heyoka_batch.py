@@ -107,7 +107,7 @@ def _propagate(ta, views, X, T, PU, idx, horizon, max_steps, B):
     for _ in range(2 * B + 4):  # each call ends at least one lane (or a re-fire)
         if not running.any():
             break
-        ta.propagate_until(tf, max_steps=max_steps)
+        ta.propagate_until(tf, max_steps)
         times = ta.time
         codes = np.array([r[0].value for r in ta.propagate_res])
         is_event = running & (codes < 0) & (codes > -(2**31))
