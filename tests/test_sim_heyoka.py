@@ -249,3 +249,15 @@ def test_study_analyses_run_on_the_heyoka_backend(slip):
         assert abs(out["heyoka"][key] - out["casadi"][key]) < 1e-7 * max(1, abs(out["casadi"][key]))
     with pytest.raises(ValueError, match="unknown backend 'julia'"):
         orbit.validate(slip, {**settings, "backend": "julia"})
+
+
+def test_threads_sharing_the_compiled_integrators_get_their_own_results(slip):
+    from concurrent.futures import ThreadPoolExecutor
+
+    fm = FlowMap(slip, until="apex", options=HY)
+    starts = [slip.state_vector({"y": 0.95 + 0.01 * k, "vx": 5.0, "vy": -0.1}) for k in range(8)]
+    serial = [fm(x).final_state for x in starts]
+    with ThreadPoolExecutor(4) as pool:
+        threaded = list(pool.map(lambda x: fm(x).final_state, starts * 4))
+    for k, xf in enumerate(threaded):
+        np.testing.assert_array_equal(xf, serial[k % 8])

@@ -235,8 +235,9 @@ class FlowMap:
 
     def jacobian(self, x0, p=None, u=None, *, throw: bool = True, wrt_params: bool = True):
         """Exact ``(xf, tf, dxf_dx0, dxf_dp, dtf_dx0, dtf_dp)``. ``wrt_params=False``:
-        derivatives with respect to ``x0`` only (about half the work; ``dxf_dp``,
-        ``dtf_dp`` are then empty)."""
+        derivatives with respect to ``x0`` only (``dxf_dp``, ``dtf_dp`` are then empty;
+        on CasADi a smaller Function, cheaper to build and about 1.6x faster to run; on
+        heyoka fewer variational equations, about the same time for the SLIP)."""
         x0, p, u = self._args(x0, p, u)
         if self._heyoka is not None:
             r = self._heyoka.run(x0, p, u, sensitivities=True, wrt_params=wrt_params)

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import functools
 import sys
+import threading
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -73,6 +74,8 @@ class Compiled:
             for m in self.system.mode_names
         }
         self._cache: dict = {}
+        # the integrators are shared state: one run at a time (threads of a Dask worker)
+        self.lock = threading.RLock()
 
     def _sys(self, mode):
         return list(zip(self.low.variables, self.low.flows[mode], strict=True))
@@ -260,7 +263,13 @@ def _slot(c: Compiled, mode: str, sensitivities: bool, wrt_params: bool) -> _Slo
     return slot
 
 
-def run(
+def run(c: Compiled, *args, **kwargs) -> Run:
+    """One hybrid run (see :func:`_run`), holding the integrators' lock."""
+    with c.lock:
+        return _run(c, *args, **kwargs)
+
+
+def _run(
     c: Compiled,
     x0: np.ndarray,
     p: np.ndarray,

@@ -16,7 +16,13 @@ import numpy as np
 from eigengait.sim import heyoka_backend as hb
 
 
-def run_batch(
+def run_batch(c: hb.Compiled, *args, **kwargs):
+    """Many runs (see :func:`_run_batch`), holding the integrators' lock."""
+    with c.lock:
+        return _run_batch(c, *args, **kwargs)
+
+
+def _run_batch(
     c: hb.Compiled,
     X0: np.ndarray,
     PU: np.ndarray,
