@@ -212,3 +212,52 @@ def test_event_not_reached_and_zeno_are_reported_with_partial_runs(slip):
         simulate(ball, t_final=10.0, options=SimOptions(backend="heyoka", max_events=20))
     assert err.value.status == "zeno"
     assert len(err.value.partial.events) == 20
+
+
+def test_casadi_flowmap_buffers_and_state_only_jacobian_match_plain_calls():
+    ball = robots.get("bouncing_ball")
+    fm = FlowMap(ball, t_final=1.5, options=SimOptions(rtol=1e-10, atol=1e-10))
+    x0, p, u = ball.state_vector({"z": 1.3}), ball.parameter_vector(), ball.input_vector()
+    plain = [np.array(v, dtype=float) for v in fm.function(x0, p, u)]
+    r = fm(x0)  # through the zero-copy buffers
+    np.testing.assert_array_equal(r.final_state, plain[0].ravel())
+    assert r.t_final == plain[1].item() and len(r.events) == 2
+    full = fm.jacobian(x0)
+    only = fm.jacobian(x0, wrt_params=False)
+    np.testing.assert_allclose(only[2], full[2], rtol=1e-12, atol=1e-14)
+    assert only[3].shape == (ball.nx, 0)
+    X0 = np.array([[1.3, 0.0], [0.9, 0.5]])
+    XF, _, ok = fm.batch(X0)  # the map of the Function: same numbers as single calls
+    assert ok.all()
+    np.testing.assert_allclose(XF[1], fm(X0[1]).final_state, rtol=1e-14)
+
+
+def test_study_analyses_run_on_the_heyoka_backend(slip):
+    from eigengait.studies.analyses import Point, get_analysis
+
+    orbit = get_analysis("orbit")
+    settings = {"section": "apex", "guess": {"y": 1.0, "vx": 5.0, "vy": 0.0}, "tol": 1e-9}
+    out = {}
+    for backend in ("casadi", "heyoka"):
+        s = {**settings, "fix": {"energy": 80.0 * (0.5 * 25.0 + 9.81)}, "backend": backend}
+        orbit.validate(slip, s)
+        ctx = orbit.context(slip, s)
+        assert ctx.options.backend == backend
+        params = slip.as_dict("parameter", slip.parameter_vector())
+        out[backend] = orbit.function(Point(0, {}, params, {}, slip, s, ctx))
+    for key in ("period", "spectral_radius", "z_y", "z_vx"):
+        assert abs(out["heyoka"][key] - out["casadi"][key]) < 1e-7 * max(1, abs(out["casadi"][key]))
+    with pytest.raises(ValueError, match="unknown backend 'julia'"):
+        orbit.validate(slip, {**settings, "backend": "julia"})
+
+
+def test_threads_sharing_the_compiled_integrators_get_their_own_results(slip):
+    from concurrent.futures import ThreadPoolExecutor
+
+    fm = FlowMap(slip, until="apex", options=HY)
+    starts = [slip.state_vector({"y": 0.95 + 0.01 * k, "vx": 5.0, "vy": -0.1}) for k in range(8)]
+    serial = [fm(x).final_state for x in starts]
+    with ThreadPoolExecutor(4) as pool:
+        threaded = list(pool.map(lambda x: fm(x).final_state, starts * 4))
+    for k, xf in enumerate(threaded):
+        np.testing.assert_array_equal(xf, serial[k % 8])

@@ -16,7 +16,13 @@ import numpy as np
 from eigengait.sim import heyoka_backend as hb
 
 
-def run_batch(
+def run_batch(c: hb.Compiled, *args, **kwargs):
+    """Many runs (see :func:`_run_batch`), holding the integrators' lock."""
+    with c.lock:
+        return _run_batch(c, *args, **kwargs)
+
+
+def _run_batch(
     c: hb.Compiled,
     X0: np.ndarray,
     PU: np.ndarray,
@@ -107,7 +113,7 @@ def _propagate(ta, views, X, T, PU, idx, horizon, max_steps, B):
     for _ in range(2 * B + 4):  # each call ends at least one lane (or a re-fire)
         if not running.any():
             break
-        ta.propagate_until(tf, max_steps=max_steps)
+        ta.propagate_until(tf, max_steps)
         times = ta.time
         codes = np.array([r[0].value for r in ta.propagate_res])
         is_event = running & (codes < 0) & (codes > -(2**31))
