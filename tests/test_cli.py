@@ -193,6 +193,10 @@ def test_simulate_with_sensitivities(capsys):
 
 def test_simulate_writes_trajectory_files(capsys, tmp_path):
     js, npz = tmp_path / "sub" / "traj.json", tmp_path / "traj.npz"
+    code, doc, _ = run_json(capsys, *SLIP_APEX, "--out", str(js))  # no silent mkdir -p
+    assert code == 2 and "does not exist" in doc["error"]["message"]
+    assert not js.parent.exists()
+    js.parent.mkdir()
     code, doc, _ = run_json(capsys, *SLIP_APEX, "--out", str(js))
     assert code == 0 and doc["files"]["out"] == str(js)
     saved = json.loads(js.read_text())

@@ -87,9 +87,11 @@ def test_malformed_study_files_give_one_clear_error(what, text, message):
 def test_a_study_file_cannot_execute_code(tmp_path):
     marker = tmp_path / "pwned"
     payload = f"__import__('pathlib').Path({str(marker)!r}).touch()"
-    text = BASE.replace('name = "t"', "name = '''" + payload + "'''")
+    text = BASE.replace('name = "t"', "name = 't'\ndescription = '''" + payload + "'''")
     study = parse_study(text)
-    assert study.name == payload  # kept as data
+    assert study.description == payload  # kept as data
+    with pytest.raises(StudyError, match=r"study\.name"):  # and never a name (a path)
+        parse_study(BASE.replace('name = "t"', "name = '''" + payload + "'''"))
     with pytest.raises(StudyError):  # a string where a number belongs is rejected, not run
         parse_study(edited("m = 80.0", f"m = '''{payload}'''"))
     assert not marker.exists()

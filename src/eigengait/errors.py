@@ -41,7 +41,9 @@ class SimulationError(RuntimeError):
 
 def unknown_name(kind: str, name: str, valid: Iterable[str]) -> ModelError:
     """Build the error for an unknown parameter/state/event name, with a suggestion."""
-    valid = list(valid)
+    valid = [str(v) for v in valid]
+    if not isinstance(name, str):
+        return ModelError(f"{kind} name must be a string, got {type(name).__name__} {name!r}.")
     close = difflib.get_close_matches(name, valid, n=1)
     hint = f" Did you mean {close[0]!r}?" if close else ""
     listing = ", ".join(valid) if valid else "(none)"

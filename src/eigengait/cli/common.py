@@ -4,8 +4,11 @@ uses."""
 
 from __future__ import annotations
 
+import argparse
 import math
-from collections.abc import Mapping, Sequence
+import re
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 from types import ModuleType
 
 from eigengait.errors import ModelError, unknown_name
@@ -22,9 +25,91 @@ class ModelLoadError(RuntimeError):
 
 
 # -- parsing helpers ----------------------------------------------------------------------
+#: a decimal number as a person writes it: ASCII digits, no ``_`` separators
+_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?", re.ASCII)
+_INTEGER = re.compile(r"[+-]?\d+", re.ASCII)
+_NON_FINITE = re.compile(r"[+-]?(inf|infinity|nan)", re.IGNORECASE)
+
+
+def parse_number(text: str, what: str) -> float:
+    """``text`` as a finite number (``1.5``, ``-2e3``); ``what`` names it in the error.
+    Only ASCII digits are numbers: ``1_000``, full-width digits and ``inf``/``nan`` are
+    refused (Python's ``float`` would take them)."""
+    text = text.strip()
+    if _NON_FINITE.fullmatch(text):
+        raise UsageError(f"{what} must be a finite number, got {text!r}")
+    if not _NUMBER.fullmatch(text):
+        raise UsageError(f"{what} must be a number, got {text!r}")
+    value = float(text)
+    if not math.isfinite(value):
+        raise UsageError(f"{what} must be a finite number, got {text!r} (too large)")
+    return value
+
+
+def parse_integer(text: str, what: str) -> int:
+    """``text`` as a whole number written in ASCII digits (``what`` names it)."""
+    text = text.strip()
+    if not _INTEGER.fullmatch(text):
+        raise UsageError(f"{what} must be an integer, got {text!r}")
+    return int(text)
+
+
+def number_arg(low: float | None = None, *, strict_low: bool = False) -> Callable[[str], float]:
+    """An argparse ``type``: a finite number, at least ``low`` (above it if
+    ``strict_low``)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = parse_number(text, "the value")
+        except UsageError as err:
+            raise argparse.ArgumentTypeError(str(err)) from None
+        if low is not None and (value <= low if strict_low else value < low):
+            need = f"> {low:g}" if strict_low else f">= {low:g}"
+            raise argparse.ArgumentTypeError(f"must be {need}, got {text.strip()!r}")
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
+def count_arg(low: int = 0, high: int | None = None) -> Callable[[str], int]:
+    """An argparse ``type``: a whole number from ``low`` to ``high``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = parse_integer(text, "the value")
+        except UsageError as err:
+            raise argparse.ArgumentTypeError(str(err)) from None
+        if value < low or (high is not None and value > high):
+            if high is not None:
+                span = f"an integer from {low} to {high}"
+            else:
+                span = {0: "a non-negative integer", 1: "a positive integer"}.get(
+                    low, f"an integer >= {low}"
+                )
+            raise argparse.ArgumentTypeError(f"must be {span}, got {value}")
+        return value
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def out_file(text: str) -> str:
+    """An argparse ``type`` for an output file: its directory must exist (nothing is
+    created silently) and it must not be a directory itself."""
+    target = Path(text)
+    if not text.strip() or target.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is a directory; give a file name")
+    if not target.parent.is_dir():
+        raise argparse.ArgumentTypeError(
+            f"the directory {str(target.parent)!r} of {text!r} does not exist; create it first"
+        )
+    return text
+
+
 def parse_assignments(texts: Sequence[str] | None, flag: str) -> dict[str, float]:
     """``["a=1,b=2", "c=3"]`` -> ``{"a": 1.0, "b": 2.0, "c": 3.0}``; values must be finite
-    numbers and names may appear once."""
+    numbers (see :func:`parse_number`) and names may appear once."""
     out: dict[str, float] = {}
     for text in texts or ():
         for item in text.split(","):
@@ -37,15 +122,7 @@ def parse_assignments(texts: Sequence[str] | None, flag: str) -> dict[str, float
                 raise UsageError(f"{flag}: expected name=value, got {item!r}")
             if key in out:
                 raise UsageError(f"{flag}: {key!r} is given twice")
-            try:
-                num = float(value)
-            except ValueError:
-                raise UsageError(
-                    f"{flag}: value of {key!r} must be a number, got {value!r}"
-                ) from None
-            if not math.isfinite(num):
-                raise UsageError(f"{flag}: value of {key!r} must be a finite number, got {value!r}")
-            out[key] = num
+            out[key] = parse_number(value, f"{flag}: value of {key!r}")
     return out
 
 

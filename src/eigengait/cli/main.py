@@ -12,7 +12,8 @@ stderr, ``eigengait: error: ...``, with the exit code telling the kind:
   ``ValueError``, ``TypeError`` and command-line usage errors;
 * 3: the simulation could not finish as asked (:class:`~eigengait.errors.SimulationError`:
   event not reached, Zeno behaviour, integrator failure);
-* 4: a zoo model module could not be imported or built.
+* 4: a zoo model module could not be imported or built;
+* 130 / 143: interrupted by Ctrl-C / SIGTERM (a study keeps every finished point).
 
 With ``--json`` an error also prints ``{"error": {...}}`` on stdout, so scripts can always
 parse stdout. This module is a large orchestrator of small command functions; each
@@ -26,8 +27,11 @@ import contextlib
 import io
 import json
 import os
+import signal
 import sys
+import threading
 import traceback
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -36,6 +40,8 @@ from eigengait.cli.common import (
     PROG,
     ModelLoadError,
     UsageError,
+    number_arg,
+    out_file,
 )
 from eigengait.cli.model_cmd import cmd_model_show, cmd_models, describe_model  # noqa: F401
 from eigengait.cli.simulate_cmd import (  # noqa: F401
@@ -108,9 +114,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", help="starting mode (default: the model's initial mode)")
     stop = p.add_mutually_exclusive_group(required=True)
     stop.add_argument("--until", metavar="EVENT", help="stop at the first occurrence of EVENT")
-    stop.add_argument("--t-final", type=float, metavar="T", help="stop at time T [s]")
+    stop.add_argument(
+        "--t-final", type=number_arg(0, strict_low=True), metavar="T", help="stop at time T [s]"
+    )
     p.add_argument(
-        "--t-max", type=float, metavar="T", help="time limit for --until [s] (default 100)"
+        "--t-max",
+        type=number_arg(0, strict_low=True),
+        metavar="T",
+        help="time limit for --until [s] (default 100)",
     )
     p.add_argument(
         "--method",
@@ -119,16 +130,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="integrator (default erk, or the controller's choice; rosenbrock for stiff "
         "compliant contacts)",
     )
-    p.add_argument("--rtol", type=float, help="relative tolerance (default 1e-10)")
-    p.add_argument("--atol", type=float, help="absolute tolerance (default 1e-10)")
+    p.add_argument(
+        "--rtol", type=number_arg(0, strict_low=True), help="relative tolerance (default 1e-10)"
+    )
+    p.add_argument(
+        "--atol", type=number_arg(0, strict_low=True), help="absolute tolerance (default 1e-10)"
+    )
     p.add_argument(
         "--sensitivities",
         action="store_true",
         help="also report exact derivatives of the end point",
     )
-    p.add_argument("--out", metavar="FILE", help="write the samples to FILE (.json or .npz)")
-    p.add_argument("--plot", metavar="PNG", help="write a figure of states vs time")
-    p.add_argument("--animate", metavar="GIF", help="write a GIF animation")
+    p.add_argument(
+        "--out", type=out_file, metavar="FILE", help="write the samples to FILE (.json or .npz)"
+    )
+    p.add_argument("--plot", type=out_file, metavar="PNG", help="write a figure of states vs time")
+    p.add_argument("--animate", type=out_file, metavar="GIF", help="write a GIF animation")
     _add_controller_arguments(p)
     p.set_defaults(func=cmd_simulate)
     p = sub.add_parser(
@@ -187,9 +204,43 @@ def _fail(message: str, code: int, as_json: bool, **extra: Any) -> int:
     return code
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived: handled like Ctrl-C (workers stopped, finished points kept)."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """SIGTERM raises :class:`Terminated` in the main thread while a command runs."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line with ``argv`` (default ``sys.argv[1:]``); returns the exit
     code (see the module docstring)."""
+    old_format, warnings.formatwarning = warnings.formatwarning, _one_line_warning
+    try:
+        with _sigterm_as_interrupt():
+            return _main(argv)
+    finally:
+        warnings.formatwarning = old_format
+
+
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    return f"{PROG}: warning: {message}\n"
+
+
+def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     as_json = "--json" in argv
     try:
@@ -219,8 +270,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(str(err), EXIT_MODEL, as_json)
     except (ValueError, TypeError) as err:  # ModelError is a ValueError
         return _fail(str(err), EXIT_INPUT, as_json)
+    except Terminated:
+        return _fail("terminated (SIGTERM); finished work is kept", 143, as_json)
     except KeyboardInterrupt:
-        return _fail("interrupted", 130, as_json)
+        return _fail("interrupted; finished work is kept", 130, as_json)
     except Exception as err:
         buf = io.StringIO()
         traceback.print_exc(file=buf)

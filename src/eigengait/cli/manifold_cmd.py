@@ -22,6 +22,7 @@ import argparse
 import json
 from pathlib import Path
 
+from eigengait.cli.common import count_arg, out_file
 from eigengait.serialize import jsonable
 
 
@@ -33,18 +34,22 @@ def register(subparsers) -> None:
         "manifold", help="eigenmanifold: family of periodic orbits of a nonlinear mode in energy"
     )
     add_model_arguments(p)
-    p.add_argument("--mode", type=int, default=0, help="linear mode index (ascending frequency)")
+    p.add_argument(
+        "--mode", type=count_arg(0), default=0, help="linear mode index (ascending frequency)"
+    )
     p.add_argument("--direction", metavar="D1,D2,...", help="pick the mode closest to this")
     p.add_argument("--phase", help="hybrid mode the orbits live in (default: initial mode)")
     p.add_argument("--energy", required=True, metavar="A:B", help="energy range [J]")
-    p.add_argument("--n", type=int, default=10, help="number of orbits (default 10)")
+    p.add_argument("--n", type=count_arg(1), default=10, help="number of orbits (default 10)")
     p.add_argument("--master", help="master coordinate of the chart (default: largest in w)")
-    p.add_argument("--degree", type=int, default=8, help="chart polynomial degree (default 8)")
+    p.add_argument(
+        "--degree", type=count_arg(1), default=8, help="chart polynomial degree (default 8)"
+    )
     p.add_argument(
         "--method", choices=("arclength", "natural"), default="arclength", help="continuation"
     )
-    p.add_argument("--out", metavar="FILE", help="write the result as JSON")
-    p.add_argument("--plot", metavar="PNG", help="write the manifold figures")
+    p.add_argument("--out", type=out_file, metavar="FILE", help="write the result as JSON")
+    p.add_argument("--plot", type=out_file, metavar="PNG", help="write the manifold figures")
     p.set_defaults(func=cmd_manifold)
 
 

@@ -21,6 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from eigengait.cli.common import count_arg, number_arg, out_file
+
 _PLOT_EXT = (".png", ".svg", ".pdf")
 
 
@@ -303,7 +305,7 @@ def _common() -> argparse.ArgumentParser:
     p.add_argument(
         "--gravity", action="store_true", help="add the gravity Hessian to the stiffness"
     )
-    p.add_argument("--plot", metavar="PNG", help="write a figure (.png, .svg, .pdf)")
+    p.add_argument("--plot", type=out_file, metavar="PNG", help="write a figure (.png, .svg, .pdf)")
     return p
 
 
@@ -335,19 +337,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--plot-range",
-        type=float,
+        type=number_arg(0, strict_low=True),
         default=0.4,
         metavar="R",
         help="--plot: half width of the grid around --at [rad or m]",
     )
     p.add_argument(
-        "--plot-points", type=int, default=21, metavar="N", help="--plot: grid points per axis"
+        "--plot-points",
+        type=count_arg(2),
+        default=21,
+        metavar="N",
+        help="--plot: grid points per axis",
     )
     p.set_defaults(func=cmd_modes)
 
     iterate = argparse.ArgumentParser(add_help=False)
-    iterate.add_argument("--gamma", type=float, default=1.0, help="step factor")
-    iterate.add_argument("--max-iter", type=int, default=50, help="iteration limit")
+    iterate.add_argument(
+        "--gamma", type=number_arg(0, strict_low=True), default=1.0, help="step factor"
+    )
+    iterate.add_argument("--max-iter", type=count_arg(1), default=50, help="iteration limit")
 
     p = subparsers.add_parser(
         "match-mode",
@@ -363,8 +371,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="Q=V,...",
         help="configuration kept in the nullspace (default: the start)",
     )
-    p.add_argument("--tol", type=float, default=1e-12, help="tolerance on |w - w_des|")
-    p.add_argument("--max-step", type=float, default=0.25, help="largest step entry")
+    p.add_argument(
+        "--tol", type=number_arg(0, strict_low=True), default=1e-12, help="tolerance on |w - w_des|"
+    )
+    p.add_argument(
+        "--max-step", type=number_arg(0, strict_low=True), default=0.25, help="largest step entry"
+    )
     p.set_defaults(func=cmd_match_mode)
 
     p = subparsers.add_parser(
@@ -395,5 +407,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="desired eigenvectors, ';' between columns (default: the unit "
         "vectors of the task coordinates)",
     )
-    p.add_argument("--tol", type=float, default=1e-12, help="tolerance on the largest angle")
+    p.add_argument(
+        "--tol",
+        type=number_arg(0, strict_low=True),
+        default=1e-12,
+        help="tolerance on the largest angle",
+    )
     p.set_defaults(func=cmd_match_design)

@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from eigengait.cli.common import count_arg, number_arg, out_file
+
 _DATA_EXT = (".json", ".npz")
 
 
@@ -44,14 +46,19 @@ def register(subparsers) -> None:
         action="store_true",
         help="also report the finite-difference Jacobian and its deviation",
     )
-    p.add_argument("--plot", metavar="PNG", help="write the multipliers in the complex plane")
+    p.add_argument(
+        "--plot", type=out_file, metavar="PNG", help="write the multipliers in the complex plane"
+    )
     p.set_defaults(func=cmd_orbit)
     p = subparsers.add_parser("gait-family", help="continue a periodic gait in a parameter")
     _common(p)
     p.add_argument("--param", required=True, help="model parameter or a --fix/--hold key")
     p.add_argument("--range", required=True, metavar="A:B", help="parameter interval")
     p.add_argument(
-        "--n", type=int, default=100, help="largest number of points per direction (default 100)"
+        "--n",
+        type=count_arg(1),
+        default=100,
+        help="largest number of points per direction (default 100)",
     )
     p.add_argument(
         "--direction",
@@ -61,12 +68,12 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--step",
-        type=float,
+        type=number_arg(0, strict_low=True),
         default=0.01,
         help="first arclength step (scaled variables, default 0.01)",
     )
-    p.add_argument("--out", metavar="FILE", help="write the family (.json or .npz)")
-    p.add_argument("--plot", metavar="PNG", help="write the family figure")
+    p.add_argument("--out", type=out_file, metavar="FILE", help="write the family (.json or .npz)")
+    p.add_argument("--plot", type=out_file, metavar="PNG", help="write the family figure")
     p.set_defaults(func=cmd_gait_family)
     p = subparsers.add_parser(
         "stability-map", help="fixed points and stability over a two-parameter grid (one batch)"
@@ -76,29 +83,31 @@ def register(subparsers) -> None:
     p.add_argument("--y", required=True, metavar="Q=A:B:N", help="second axis")
     p.add_argument(
         "--forward",
-        type=int,
+        type=count_arg(0),
         default=0,
         metavar="N",
         help="check every fixed point by N forward returns",
     )
     p.add_argument("--compile", action="store_true", help="compile the map to C (cached)")
-    p.add_argument("--out", metavar="FILE", help="write the dataset (.json or .npz)")
-    p.add_argument("--plot", metavar="PNG", help="write the figure")
+    p.add_argument("--out", type=out_file, metavar="FILE", help="write the dataset (.json or .npz)")
+    p.add_argument("--plot", type=out_file, metavar="PNG", help="write the figure")
     p.set_defaults(func=cmd_stability_map)
     p = subparsers.add_parser("basin", help="basin of attraction of a periodic gait")
     _common(p)
     p.add_argument("--x", required=True, metavar="S=A:B:N", help="first reduced coordinate")
     p.add_argument("--y", required=True, metavar="S=A:B:N", help="second reduced coordinate")
-    p.add_argument("--returns", type=int, default=50, help="returns per start (default 50)")
+    p.add_argument(
+        "--returns", type=count_arg(1), default=50, help="returns per start (default 50)"
+    )
     p.add_argument(
         "--converge-tol",
-        type=float,
+        type=number_arg(0, strict_low=True),
         default=1e-6,
         help="distance (scaled) at which a start counts as converged",
     )
     p.add_argument("--compile", action="store_true", help="compile the map to C (cached)")
-    p.add_argument("--out", metavar="FILE", help="write the samples (.json or .npz)")
-    p.add_argument("--plot", metavar="PNG", help="write the basin figure")
+    p.add_argument("--out", type=out_file, metavar="FILE", help="write the samples (.json or .npz)")
+    p.add_argument("--plot", type=out_file, metavar="PNG", help="write the basin figure")
     p.set_defaults(func=cmd_basin)
 
 
@@ -138,17 +147,19 @@ def _common(p: argparse.ArgumentParser) -> None:
         "at the guess (e.g. energy for a conservative runner)",
     )
     p.add_argument("--free", metavar="P,...", help="parameters solved for as unknowns")
-    p.add_argument("--steps", type=int, default=1, help="section crossings per map")
+    p.add_argument("--steps", type=count_arg(1), default=1, help="section crossings per map")
     p.add_argument(
         "--step-set",
         action="append",
         metavar="P=V,...",
         help="parameter overrides of one step (give one per step)",
     )
-    p.add_argument("--t-max", type=float, default=20.0, help="time limit per step [s]")
+    p.add_argument(
+        "--t-max", type=number_arg(0, strict_low=True), default=20.0, help="time limit per step [s]"
+    )
     p.add_argument(
         "--settle",
-        type=float,
+        type=number_arg(0),
         default=None,
         metavar="T",
         help="simulate T seconds from the guess first (in the start mode of 'simulate') and "
@@ -157,7 +168,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--tol",
         dest="newton_tol",
-        type=float,
+        type=number_arg(0, strict_low=True),
         default=1e-10,
         help="Newton tolerance (default 1e-10)",
     )

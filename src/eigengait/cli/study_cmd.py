@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from eigengait.cli.common import count_arg
 from eigengait.studies.executors import EXECUTORS
 
 
@@ -15,13 +16,25 @@ def _executor_args(p) -> None:
         choices=EXECUTORS,
         help="local (this process), process (a process pool, the default) or dask",
     )
-    p.add_argument("--workers", type=int, help="process-pool size (default: all cores)")
+    p.add_argument(
+        "--workers", type=count_arg(1), metavar="N", help="process-pool size (default: all cores)"
+    )
     p.add_argument("--scheduler", metavar="ADDR", help="dask scheduler, tcp://HOST:PORT")
     p.add_argument(
         "--dask-local",
-        type=int,
+        type=count_arg(1),
         metavar="N",
         help="start a dask LocalCluster of N worker processes on 127.0.0.1",
+    )
+    p.add_argument(
+        "--dashboard",
+        action="store_true",
+        help="with --dask-local: serve the Dask dashboard on a free port (needs bokeh)",
+    )
+    p.add_argument(
+        "--redo-damaged",
+        action="store_true",
+        help="set damaged journal records aside (in DIR/damaged/) and compute their points again",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -53,7 +66,9 @@ def _run_kwargs(args: argparse.Namespace) -> dict:
         "workers": args.workers,
         "scheduler": args.scheduler,
         "dask_local": args.dask_local,
+        "dashboard": args.dashboard,
         "progress": not args.no_progress,
+        "redo_damaged": args.redo_damaged,
     }
 
 
@@ -72,6 +87,7 @@ def _text(summary: dict) -> str:
         f"{summary['failed']} failed ({summary['ran']} run now, {summary['skipped']} already "
         f"done) on {summary['executor']} x{summary['workers']} in {summary['wall_time']:.1f} s"
         f"\nwrote {summary['results']}"
+        + (f"\ndask dashboard was at {summary['dashboard']}" if summary.get("dashboard") else "")
     )
 
 
@@ -105,4 +121,10 @@ def cmd_study_show(args: argparse.Namespace) -> tuple[dict, str]:
         f"git {info['provenance']['git_revision']}",
     ]
     lines += [f"  failed point {f['index']}: {f['reason']}" for f in info["failures"][:5]]
+    lines += [f"  damaged record {d['file']}: {d['problem']}" for d in info["damaged"][:5]]
+    if info["n_damaged"]:
+        lines.append(
+            f"  {info['n_damaged']} damaged journal record(s): run `eigengait study resume "
+            f"{info['path']} --redo-damaged` to compute their points again"
+        )
     return info, "\n".join(lines)

@@ -105,7 +105,8 @@ class HybridSystemBuilder:
         """Add a mode with flow ``xd`` (a list or column of ``nx`` expressions)."""
         if name in self._modes:
             raise ModelError(f"{self.name}: mode {name!r} defined twice")
-        flow = ca.vertcat(*flow) if isinstance(flow, list | tuple) else ca.SX(flow)
+        # SX even when every entry is a constant (vertcat of numbers is a DM)
+        flow = ca.SX(ca.vertcat(*flow) if isinstance(flow, list | tuple) else flow)
         if flow.shape != (len(self._x), 1):
             raise ModelError(
                 f"{self.name}: flow of mode {name!r} has shape {flow.shape}, "
@@ -251,6 +252,6 @@ def _check_free_symbols(name, symbols, modes, transitions, outputs) -> None:
     exprs += [(f"reset of {tr.name!r}", tr.reset) for tr in transitions]
     exprs += [(f"output {k!r}", v) for k, v in outputs.items()]
     for what, expr in exprs:
-        free = {s.name() for s in ca.symvar(expr)} - allowed
+        free = {s.name() for s in ca.symvar(ca.SX(expr))} - allowed
         if free:
             raise ModelError(f"{name}: the {what} uses undeclared symbols {sorted(free)}")

@@ -10,8 +10,10 @@ the rate and the time left.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
+import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,6 +45,7 @@ class StudyResult:
     executor: str
     workers: int
     wall_time: float
+    dashboard: str | None = None
 
     def summary(self) -> dict:
         return {
@@ -57,6 +60,7 @@ class StudyResult:
             "executor": self.executor,
             "workers": self.workers,
             "wall_time": self.wall_time,
+            **({"dashboard": self.dashboard} if self.dashboard else {}),
         }
 
 
@@ -84,6 +88,7 @@ def evaluate_point(text: str, entry: Analysis, index: int) -> dict:
     state = {k.removeprefix("state."): v for k, v in merged.items() if k.startswith("state.")}
     point = Point(index, values, params, state, system, dict(study.settings), context)
     t0 = time.perf_counter()
+    _slow_hook()
     record: dict[str, Any] = {"index": index, "status": "ok", "reason": "", "metrics": {}}
     try:
         metrics = entry.function(point)
@@ -99,6 +104,14 @@ def evaluate_point(text: str, entry: Analysis, index: int) -> dict:
     return record
 
 
+def _slow_hook() -> None:
+    """Fault-injection for the tests: ``EIGENGAIT_STUDY_SLOW=SECONDS`` makes every point
+    take that much longer, so a test can act while a study runs."""
+    delay = os.environ.get("EIGENGAIT_STUDY_SLOW")
+    if delay:
+        time.sleep(float(delay))
+
+
 def run_study(
     study: Study | str | Path,
     out: str | Path,
@@ -107,50 +120,67 @@ def run_study(
     workers: int | None = None,
     scheduler: str | None = None,
     dask_local: int | None = None,
+    dashboard: bool = False,
     progress: bool = True,
     replace: bool = False,
+    redo_damaged: bool = False,
 ) -> StudyResult:
     """Run ``study`` (a :class:`Study`, a study file or its text) into the directory
     ``out``; points already journalled there are skipped. ``replace``: if ``out`` holds
-    a different study, delete it first (otherwise that is an error). Returns a
-    :class:`StudyResult` with the consolidated dataset."""
+    a different study, delete it first (otherwise that is an error); the directory's lock
+    is taken first, so a study another driver is running is never deleted.
+    ``redo_damaged``: move damaged journal records to ``out/damaged/`` and compute their
+    points again (otherwise a damaged record is an error naming its file). Returns a
+    :class:`StudyResult` with the consolidated dataset.
+
+    Nothing is created when the run cannot start (bad executor arguments, an unreachable
+    scheduler, a script without a ``__main__`` guard)."""
     if not isinstance(study, Study):
         study = load_study(study)
     root = Path(out)
-    if replace and storage.holds_other_study(root, study):
-        import shutil
-
-        shutil.rmtree(root)
     t0 = time.perf_counter()
-    ex = make_executor(executor, workers=workers, scheduler=scheduler, dask_local=dask_local)
+    ex = make_executor(
+        executor, workers=workers, scheduler=scheduler, dask_local=dask_local, dashboard=dashboard
+    )
+    created = not root.exists()
     lock = storage.lock_directory(root)
     try:
-        return _run_locked(study, root, ex, progress, t0)
+        if replace and storage.holds_other_study(root, study):
+            storage.clear_directory(root)
+        return _run_locked(study, root, ex, progress, t0, redo_damaged)
+    except BaseException:
+        if created and root.is_dir() and storage.only_lock(root):
+            shutil.rmtree(root, ignore_errors=True)
+        raise
     finally:
         lock.close()
 
 
-def _run_locked(study: Study, root: Path, ex, progress: bool, t0: float) -> StudyResult:
-    manifest = storage.init_directory(root, study, executor=ex.name)
+def _run_locked(
+    study: Study, root: Path, ex, progress: bool, t0: float, redo_damaged: bool
+) -> StudyResult:
+    storage.check_manifest(root, study)
     storage.clean_journal(root)
-    records = storage.read_records(root)
-    todo = [i for i in range(study.n_points) if i not in records]
+    records = storage.read_records(root, study.metrics, study.n_points, redo_damaged=redo_damaged)
+    n_todo = study.n_points - len(records)
+    todo = (i for i in range(study.n_points) if i not in records)
     entry = get_analysis(study.analysis)
     fn = functools.partial(evaluate_point, study.text, entry)
-    bar = tqdm(
-        total=study.n_points,
-        initial=len(records),
-        desc=study.name,
-        unit="pt",
-        disable=not progress,
-        smoothing=0.1,
-    )
     failed = sum(r["status"] != "ok" for r in records.values())
     n_workers = 1
-    try:
-        if todo:
-            with ex:
-                n_workers = ex.workers
+    with ex if n_todo else contextlib.nullcontext():  # workers start before any file
+        manifest = storage.init_directory(root, study, executor=ex.name)
+        if n_todo:
+            n_workers = ex.workers
+            bar = tqdm(
+                total=study.n_points,
+                initial=len(records),
+                desc=study.name,
+                unit="pt",
+                disable=not progress,
+                smoothing=0.1,
+            )
+            with bar:
                 for rec in ex.map_unordered(fn, todo):
                     storage.write_record(root, rec)
                     records[rec["index"]] = rec
@@ -158,26 +188,26 @@ def _run_locked(study: Study, root: Path, ex, progress: bool, t0: float) -> Stud
                     bar.update(1)
                     if failed:
                         bar.set_postfix(failed=failed, refresh=False)
-    finally:
-        bar.close()
     ds = storage.consolidate(root, study, manifest, records)
     return StudyResult(
         root,
         ds,
         study.n_points,
-        len(todo),
-        study.n_points - len(todo),
+        n_todo,
+        study.n_points - n_todo,
         int(ds.attrs["n_ok"]),
         int(ds.attrs["n_failed"]),
         ex.name,
         n_workers,
         time.perf_counter() - t0,
+        getattr(ex, "dashboard_link", None),
     )
 
 
 def resume_study(out: str | Path, **kwargs: Any) -> StudyResult:
     """Continue the study stored in ``out`` (its ``study.toml``), skipping every finished
-    point; keyword arguments as in :func:`run_study`."""
+    point, and rewrite ``results.zarr`` from the journal; keyword arguments as in
+    :func:`run_study`."""
     root = Path(out)
     if not (root / "study.toml").is_file():
         raise StudyError(f"{root} is not a study result directory (no study.toml)")
@@ -186,14 +216,14 @@ def resume_study(out: str | Path, **kwargs: Any) -> StudyResult:
 
 def show_study(out: str | Path) -> dict:
     """State of a result directory: the study, how many points are done, ok and failed,
-    the provenance, and the first failures with their reasons."""
-    import json
-
+    the provenance, the first failures with their reasons and the damaged journal
+    records (see :func:`~eigengait.studies.storage.read_journal`)."""
     root = Path(out)
-    if not (root / "manifest.json").is_file():
+    if not (root / "manifest.json").is_file() or not (root / "study.toml").is_file():
         raise StudyError(f"{root} is not a study result directory (no manifest.json)")
-    manifest = json.loads((root / "manifest.json").read_text())
-    records = storage.read_records(root)
+    study = load_study(root / "study.toml")
+    manifest = storage.check_manifest(root, study)
+    records, damaged = storage.read_journal(root, study.metrics, study.n_points)
     failures = [
         {"index": i, "reason": r["reason"]}
         for i, r in sorted(records.items())
@@ -212,6 +242,8 @@ def show_study(out: str | Path) -> dict:
         "complete": len(records) == manifest["n_points"],
         "consolidated": (root / storage.RESULTS).exists(),
         "failures": failures[:20],
+        "damaged": [{"file": str(p), "problem": why} for p, why in damaged[:20]],
+        "n_damaged": len(damaged),
         "provenance": {k: v for k, v in manifest["provenance"].items() if k != "study_file"},
     }
 

@@ -36,13 +36,21 @@ all random parameters share the ``sample`` dimension (draws from
 ``numpy.random.default_rng(seed)`` in file order). A varied name is a model parameter or
 ``state.NAME`` (an initial or guess state value, passed to the analysis). The file is
 read with :mod:`tomllib`: parsing runs no code, and every value is checked against a
-fixed schema; a problem raises :class:`StudyError` naming the key.
+fixed schema; a problem raises :class:`StudyError` naming the key. Every number must be
+finite; a mass or inertia (unit ``kg``, ``kg m^2``) must be positive and a linear
+stiffness or damping (``N/m``, ``Nm/rad``, ``Ns/m``, ``Nms/rad``) non-negative.
+
+The study name becomes a directory name (``study-NAME``), so it is letters, digits and
+``_ . + -`` (spaces allowed inside), at most 100 characters, never a path. A study has
+at most :data:`MAX_POINTS` points (grid size times samples): a bigger campaign is a
+mistake or belongs split into several studies (its dataset alone would need gigabytes).
 """
 
 from __future__ import annotations
 
 import hashlib
 import math
+import re
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -60,6 +68,12 @@ _TOP = {"study", "model", "parameters", "vary", "analysis", "metrics"}
 _STUDY = {"name": str, "description": str, "seed": int, "samples": int}
 _MODEL = {"name": str, "options": dict}
 _VARY = {"values": list, "range": list, "logrange": list, "uniform": list, "normal": list, "n": int}
+#: the largest number of points (grid size x samples) a study may have
+MAX_POINTS = 1_000_000
+_NAME = re.compile(r"[^\W_][\w.+\- ]{0,99}")
+#: units of parameters that must be > 0 (mass, inertia) and >= 0 (linear springs, dampers)
+POSITIVE_UNITS = frozenset({"kg", "kg m^2"})
+NON_NEGATIVE_UNITS = frozenset({"N/m", "Nm/rad", "Ns/m", "Nms/rad"})
 
 
 class StudyError(ModelError):
@@ -120,7 +134,7 @@ class Study:
 
     @property
     def n_points(self) -> int:
-        return int(np.prod(self.shape, dtype=int))
+        return math.prod(self.shape)
 
     def point_values(self, index: int) -> dict[str, float]:
         """The varied values of point ``index`` (C order over :attr:`shape`)."""
@@ -137,7 +151,10 @@ def load_study(source: str | Path) -> Study:
         path = Path(source)
         if not path.is_file():
             raise StudyError(f"study file {str(path)!r} does not exist")
-        text = path.read_text()
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as err:
+            raise StudyError(f"study file {str(path)!r} cannot be read: {err}") from None
     else:
         text = str(source)
     return parse_study(text)
@@ -150,15 +167,23 @@ def parse_study(text: str) -> Study:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise StudyError(f"the study file is not valid TOML: {err}") from None
+    except RecursionError:
+        raise StudyError("the study file is not a study: its values nest too deeply") from None
     _keys("", doc, _TOP, required=("study", "model", "analysis"))
     study = _table(doc, "study")
     _typed("study", study, _STUDY, required=("name",))
+    _check_name(study["name"])
+    if study.get("seed") is not None and not 0 <= study["seed"] < 2**63:
+        raise StudyError(
+            f"study.seed: expected an integer from 0 to 2**63 - 1, got {study['seed']}"
+        )
     model = _table(doc, "model")
     _typed("model", model, _MODEL, required=("name",))
     system = _build(model["name"], model.get("options", {}))
     fixed = _numbers("parameters", _table(doc, "parameters", optional=True))
-    for key in fixed:
+    for key, value in fixed.items():
         _check_parameter(system, f"parameters.{key}", key)
+        _check_sign(system, f"parameters.{key}", key, [value])
     vary = _table(doc, "vary", optional=True)
     seed, samples = study.get("seed"), study.get("samples")
     varied = tuple(_varied(system, key, vary[key], fixed) for key in vary)
@@ -171,9 +196,17 @@ def parse_study(text: str) -> Study:
         raise StudyError(f"study.samples: must be at least 1, got {samples}")
     if samples is not None and not randoms:
         raise StudyError("study.samples: given, but no [vary] entry is a random draw")
+    size = math.prod([len(v.values) for v in varied if not v.random] + [samples or 1])
+    if size > MAX_POINTS:
+        raise StudyError(
+            f"study: {size:.3g} points (grid size x samples) exceed the limit of {MAX_POINTS:,};"
+            " reduce vary.*.n or study.samples, or split the campaign into several studies"
+        )
     if randoms:
         rng = np.random.default_rng(seed)
         varied = tuple(_draw(v, rng, samples) if v.random else v for v in varied)
+    for v in varied:
+        _check_sign(system, f"vary.{v.name}", v.name, v.values, drawn=v.random)
     from eigengait.studies.analyses import check_settings, get_analysis
 
     analysis = _table(doc, "analysis")
@@ -182,6 +215,7 @@ def parse_study(text: str) -> Study:
         raise StudyError("analysis.kind: required, a string naming a registered analysis")
     entry = get_analysis(kind)
     settings = {k: v for k, v in analysis.items() if k != "kind"}
+    _finite("analysis", settings)
     check_settings(entry, settings, system)
     available = entry.metric_names(system, settings)
     metrics_doc = _table(doc, "metrics", optional=True)
@@ -253,6 +287,42 @@ def _number(key: str, value: Any) -> float:
     return float(value)
 
 
+def _finite(where: str, value: Any) -> None:
+    """Every number in ``value`` (nested tables and lists) is finite."""
+    if isinstance(value, float) and not math.isfinite(value):
+        raise StudyError(f"{where}: expected a finite number, got {value!r}")
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _finite(f"{where}.{k}", v)
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            _finite(f"{where}[{i}]", v)
+
+
+def _check_name(name: str) -> None:
+    if not _NAME.fullmatch(name) or name != name.strip():
+        raise StudyError(
+            f"study.name: {name!r} is not a usable name (it names the result directory): use"
+            " letters, digits and _ . + - (spaces inside), at most 100 characters, starting"
+            " with a letter or digit"
+        )
+
+
+def _check_sign(system, key: str, name: str, values, drawn: bool = False) -> None:
+    """Masses and inertias > 0, linear springs and dampers >= 0 (by the parameter's unit)."""
+    if name.startswith("state."):
+        return
+    unit = next((p.unit for p in system.parameters if p.name == name), "")
+    positive = unit in POSITIVE_UNITS
+    if not positive and unit not in NON_NEGATIVE_UNITS:
+        return
+    bad = [float(v) for v in values if (v <= 0 if positive else v < 0)]
+    if bad:
+        need = "> 0" if positive else ">= 0"
+        what = "draws include" if drawn else "got"
+        raise StudyError(f"{key}: {name} [{unit}] must be {need}; {what} {bad[0]:g}")
+
+
 def _numbers(where: str, table: Mapping) -> dict[str, float]:
     return {k: _number(f"{where}.{k}", v) for k, v in table.items()}
 
@@ -321,6 +391,8 @@ def _varied(system, name: str, spec: Any, fixed: Mapping) -> Varied:
         raise StudyError(f"{where}.n: required with {kind}")
     if n < 1:
         raise StudyError(f"{where}.n: empty range (n = {n}, need n >= 1)")
+    if n > MAX_POINTS:
+        raise StudyError(f"{where}.n: {n} points exceed the study limit of {MAX_POINTS:,}")
     if n > 1 and a == b:
         raise StudyError(f"{where}.{kind}: empty range [{a}, {b}] with n = {n}")
     if kind == "logrange":
@@ -336,4 +408,4 @@ def _draw(v: Varied, rng: np.random.Generator, samples: int) -> Varied:
     return Varied(v.name, v.kind, draws)
 
 
-__all__ = ["SAMPLE_DIM", "Study", "StudyError", "Varied", "load_study", "parse_study"]
+__all__ = ["MAX_POINTS", "SAMPLE_DIM", "Study", "StudyError", "Varied", "load_study", "parse_study"]

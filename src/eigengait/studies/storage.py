@@ -16,17 +16,25 @@ A result directory holds
 * ``results.zarr``: the dataset built from the journal by :func:`consolidate`; it is
   written to a temporary directory and renamed into place, so a crash while
   consolidating leaves the old dataset (or none) and the journal, from which it is
-  rebuilt.
+  rebuilt. Its ``digest`` attribute holds a SHA-256 of every variable, so a missing or
+  truncated chunk is found when the store is opened (:func:`open_results`) instead of
+  reading as NaN.
+
+Every record is checked when it is read (:func:`read_journal`): a damaged one (torn by a
+disk or a hand edit, or not the shape the runner writes) is named with its file, and
+``study resume --redo-damaged`` moves it to ``damaged/`` and computes the point again.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
 import subprocess
 import sys
 import time
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -88,15 +96,87 @@ def _fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
-def read_records(root: Path) -> dict[int, dict]:
-    """Every complete record of the journal by point index."""
+def record_problem(path: Path, rec: Any, metrics: tuple[str, ...] | None = None) -> str:
+    """Why the journal record ``rec`` read from ``path`` is not one the runner writes
+    (``""`` if it is): an object with the point ``index`` of its file name, ``status``
+    ``ok`` or ``failed``, a ``reason`` string and ``metrics`` mapping names to numbers
+    (every metric of the study for an ok point)."""
+    if not isinstance(rec, dict):
+        return f"not a JSON object but {type(rec).__name__}"
+    index = rec.get("index")
+    if isinstance(index, bool) or not isinstance(index, int):
+        return f"'index' is {index!r}, not a point index"
+    if not path.stem.isdigit() or index != int(path.stem):
+        return f"holds point {index}, but its file name is {path.name}"
+    if rec.get("status") not in ("ok", "failed"):
+        return f"'status' is {rec.get('status')!r}, not 'ok' or 'failed'"
+    if not isinstance(rec.get("reason", ""), str):
+        return f"'reason' is {rec.get('reason')!r}, not a string"
+    values = rec.get("metrics", {})
+    if not isinstance(values, dict):
+        return f"'metrics' is {values!r}, not a table of numbers"
+    for name, value in values.items():
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
+            return f"metric {name!r} is {value!r}, not a number"
+    if metrics is not None and rec["status"] == "ok":
+        missing = [m for m in metrics if m not in values]
+        if missing:
+            return f"an ok point without the metric(s) {', '.join(missing)}"
+    return ""
+
+
+def read_journal(
+    root: Path, metrics: tuple[str, ...] | None = None, n_points: int | None = None
+) -> tuple[dict[int, dict], list[tuple[Path, str]]]:
+    """The journal's records by point index and its damaged records as ``(file, why)``
+    (see :func:`record_problem`; also a record of a point beyond ``n_points``)."""
     out: dict[int, dict] = {}
+    damaged: list[tuple[Path, str]] = []
     for path in sorted((root / "journal").glob("*/*.json")):
-        rec = json.loads(path.read_text())
-        if int(rec["index"]) != int(path.stem):
-            raise StudyError(f"journal record {path} holds point {rec['index']}")
-        out[int(rec["index"])] = rec
-    return out
+        try:
+            rec = json.loads(path.read_bytes())
+        except (OSError, UnicodeDecodeError, ValueError) as err:
+            damaged.append((path, f"not valid JSON ({err})"))
+            continue
+        why = record_problem(path, rec, metrics)
+        if not why and n_points is not None and not 0 <= rec["index"] < n_points:
+            why = f"point {rec['index']} is outside the study's {n_points} points"
+        if why:
+            damaged.append((path, why))
+        else:
+            out[rec["index"]] = rec
+    return out, damaged
+
+
+def damaged_error(root: Path, damaged: list[tuple[Path, str]]) -> StudyError:
+    path, why = damaged[0]
+    more = f" (and {len(damaged) - 1} more)" if len(damaged) > 1 else ""
+    return StudyError(
+        f"journal record {path} is damaged: {why}{more}. Run `eigengait study resume {root}"
+        " --redo-damaged` to set damaged records aside (in damaged/) and compute their"
+        " points again"
+    )
+
+
+def read_records(
+    root: Path,
+    metrics: tuple[str, ...] | None = None,
+    n_points: int | None = None,
+    *,
+    redo_damaged: bool = False,
+) -> dict[int, dict]:
+    """Every record of the journal by point index; a damaged record raises
+    :class:`StudyError` naming its file, or with ``redo_damaged`` is moved to
+    ``root/damaged/`` (kept, not deleted) so that its point runs again."""
+    records, damaged = read_journal(root, metrics, n_points)
+    if damaged and not redo_damaged:
+        raise damaged_error(root, damaged)
+    for path, why in damaged:
+        aside = root / "damaged" / path.name
+        aside.parent.mkdir(exist_ok=True)
+        os.replace(path, aside)
+        warnings.warn(f"set aside the damaged journal record {path} ({why})", stacklevel=2)
+    return records
 
 
 def clean_journal(root: Path) -> int:
@@ -114,8 +194,13 @@ def lock_directory(root: Path):
     process ends, however it ends); a second driver on the same directory is refused."""
     import fcntl
 
-    root.mkdir(parents=True, exist_ok=True)
-    fh = open(root / ".lock", "a+")  # noqa: SIM115 - held until the run ends
+    if root.exists() and not root.is_dir():
+        raise StudyError(f"{root} exists and is not a directory; choose another --out")
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        fh = open(root / ".lock", "a+")  # noqa: SIM115 - held until the run ends
+    except OSError as err:
+        raise StudyError(f"cannot create the result directory {root}: {err.strerror}") from None
     try:
         fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
@@ -124,18 +209,48 @@ def lock_directory(root: Path):
     return fh
 
 
+def clear_directory(root: Path) -> None:
+    """Delete everything in ``root`` except its lock file (held by the caller)."""
+    for entry in root.iterdir():
+        if entry.name == ".lock":
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry)
+        else:
+            entry.unlink()
+
+
+def only_lock(root: Path) -> bool:
+    """Whether ``root`` holds nothing but its lock file."""
+    return all(entry.name == ".lock" for entry in root.iterdir())
+
+
+def check_manifest(root: Path, study: Study) -> dict | None:
+    """The manifest of ``root`` if it holds this very study, ``None`` if it holds none;
+    another study raises :class:`StudyError`."""
+    manifest_path = root / "manifest.json"
+    if not manifest_path.is_file():
+        return None
+    try:
+        manifest = json.loads(manifest_path.read_text())
+        digest, name = manifest["digest"], manifest["name"]
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise StudyError(f"{manifest_path} is damaged ({err}); choose another --out") from None
+    if digest != study.digest:
+        raise StudyError(
+            f"{root} holds results of a different study ({name!r}); choose another --out"
+            " directory (or replace=True to delete them)"
+        )
+    return manifest
+
+
 def init_directory(root: Path, study: Study, *, executor: str) -> dict:
     """Create ``root`` for ``study`` (or check that it holds this very study)."""
     root.mkdir(parents=True, exist_ok=True)
     manifest_path = root / "manifest.json"
-    if manifest_path.is_file():
-        manifest = json.loads(manifest_path.read_text())
-        if manifest["digest"] != study.digest:
-            raise StudyError(
-                f"{root} holds results of a different study ({manifest['name']!r}); "
-                "choose another --out directory"
-            )
-        return manifest
+    existing = check_manifest(root, study)
+    if existing is not None:
+        return existing
     manifest = {
         "format": FORMAT,
         "name": study.name,
@@ -256,12 +371,26 @@ def build_dataset(study: Study, records: Mapping[int, Mapping], manifest: Mappin
         "created": manifest.get("created", ""),
         "consolidated": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)
+    ds.attrs["digest"] = json.dumps(digests(ds), sort_keys=True)
+    return ds
+
+
+def digests(ds) -> dict[str, str]:
+    """SHA-256 of every data variable of ``ds`` (dtype, shape and values)."""
+    out = {}
+    for name in sorted(ds.data_vars):
+        arr = np.ascontiguousarray(ds[name].values)
+        h = hashlib.sha256(f"{arr.dtype.str}{arr.shape}".encode())
+        h.update(arr.tobytes())
+        out[name] = h.hexdigest()
+    return out
 
 
 def consolidate(root: Path, study: Study, manifest: Mapping, records=None):
     """Write ``results.zarr`` from the journal (atomically replaced); returns the dataset."""
-    records = read_records(root) if records is None else records
+    if records is None:
+        records = read_records(root, study.metrics, study.n_points)
     ds = build_dataset(study, records, manifest)
     final = root / RESULTS
     tmp = root / f".{RESULTS}.{os.getpid()}"
@@ -276,38 +405,100 @@ def consolidate(root: Path, study: Study, manifest: Mapping, records=None):
     return ds
 
 
-def open_results(path: str | Path):
-    """The dataset of a result directory (or of a ``results.zarr`` itself), loaded. A
-    directory whose study has not finished (no ``results.zarr`` yet) gives the dataset
-    of its journal so far, unfinished points with status 0 (pending)."""
-    import xarray as xr
-
+def _journal_dataset(path: Path):
     from eigengait.studies.spec import load_study
 
+    manifest = json.loads((path / "manifest.json").read_text())
+    study = load_study(path / "study.toml")
+    return build_dataset(study, read_records(path, study.metrics, study.n_points), manifest)
+
+
+def _load_store(store: Path):
+    """The dataset of a zarr store, checked against its digests: ``(dataset, problem)``
+    with ``problem`` ``""`` for a sound store."""
+    import xarray as xr
+
+    try:
+        ds = xr.open_zarr(store, consolidated=True)
+    except Exception as err:  # zarr raises many kinds for torn metadata
+        return None, f"it cannot be opened ({type(err).__name__}: {err})"
+    with ds:
+        for name, var in ds.variables.items():
+            try:
+                var.load()
+            except Exception as err:  # numcodecs/blosc raise many kinds for a torn chunk
+                return None, f"{name} cannot be read ({type(err).__name__}: {err})"
+        ds = ds.load()
+    try:
+        expected = json.loads(ds.attrs["digest"])
+    except (KeyError, TypeError, ValueError):
+        return ds, "it has no digest of its values (written by an older eigengait)"
+    actual = digests(ds)
+    bad = [k for k in sorted(set(expected) | set(actual)) if expected.get(k) != actual.get(k)]
+    if bad:
+        return ds, f"the values of {', '.join(bad)} differ from their digest (a lost chunk?)"
+    return ds, ""
+
+
+def open_results(path: str | Path):
+    """The dataset of a result directory (or of a ``results.zarr`` itself), loaded and
+    verified. A directory whose study has not finished (no ``results.zarr`` yet) gives
+    the dataset of its journal so far, unfinished points with status 0 (pending).
+
+    The store is checked against the digests written with it and, in a result directory,
+    against the journal (how many points are done): a damaged or stale store is rebuilt
+    in memory from the journal, with a warning saying so (``study resume DIR`` rewrites
+    it); a damaged ``results.zarr`` without its journal raises :class:`StudyError`."""
     path = Path(path)
     store = path / RESULTS if (path / RESULTS).exists() else path
+    has_journal = (path / "study.toml").is_file() and (path / "manifest.json").is_file()
     if not (store / ".zmetadata").exists() and not (store / ".zgroup").exists():
-        if (path / "study.toml").is_file() and (path / "manifest.json").is_file():
-            manifest = json.loads((path / "manifest.json").read_text())
-            return build_dataset(load_study(path / "study.toml"), read_records(path), manifest)
+        if has_journal:
+            return _journal_dataset(path)
         raise StudyError(f"{path} holds no study results (no {RESULTS}); run the study first")
-    with xr.open_zarr(store, consolidated=True) as ds:
-        return ds.load()
+    ds, problem = _load_store(store)
+    if has_journal and not problem:
+        done = len(list((path / "journal").glob("*/*.json")))
+        stored = int(ds.attrs.get("n_ok", 0)) + int(ds.attrs.get("n_failed", 0))
+        if done != stored:
+            problem = f"it holds {stored} finished points, the journal {done}"
+    if not problem:
+        return ds
+    if not has_journal:
+        raise StudyError(f"the result store {store} is damaged: {problem}")
+    warnings.warn(
+        f"{store} is damaged or stale: {problem}; using the journal instead (run `eigengait"
+        f" study resume {path}` to rewrite it)",
+        StoreRepairedWarning,
+        stacklevel=2,
+    )
+    return _journal_dataset(path)
+
+
+class StoreRepairedWarning(UserWarning):
+    """``results.zarr`` did not match its digests or its journal; the dataset was rebuilt
+    from the journal."""
 
 
 def holds_other_study(root: Path, study: Study) -> bool:
-    """Whether ``root`` is a result directory of a study other than ``study``."""
-    manifest = root / "manifest.json"
-    return manifest.is_file() and json.loads(manifest.read_text())["digest"] != study.digest
+    """Whether ``root`` is a result directory of a study other than ``study`` (or one
+    whose manifest is damaged)."""
+    try:
+        check_manifest(root, study)
+    except StudyError:
+        return True
+    return False
 
 
 __all__ = [
     "RESULTS",
     "RUN_ATTRS",
+    "StoreRepairedWarning",
     "build_dataset",
     "consolidate",
     "open_results",
     "provenance",
+    "read_journal",
     "read_records",
     "write_record",
 ]
