@@ -54,3 +54,19 @@ def central_difference(fun, x: np.ndarray, h: float) -> np.ndarray:
         f = [np.asarray(fun(x + k * e), dtype=float) for k in (2, 1, -1, -2)]
         cols.append((-f[0] + 8 * f[1] - 8 * f[2] + f[3]) / (12 * e[i]))
     return np.array(cols).T
+
+
+def compass_map(**kwargs):
+    """The compass gait's heel-strike map on ``(theta, thetad)`` from the nominal gait of
+    spec B2 (the map of tests/test_orbits_floquet.py and tests/test_ocp_stability.py)."""
+    from eigengait.orbits import PoincareMap
+    from eigengait.robots import compass_gait
+
+    return PoincareMap(
+        compass_gait.build(),
+        "heelstrike",
+        guess={"theta": 0.1534, "thetad": -0.1561},
+        coordinates=("theta", "thetad"),
+        t_max=8.0,
+        **kwargs,
+    )

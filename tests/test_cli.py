@@ -429,6 +429,15 @@ TINY = {
 }
 
 
+# rows whose verdict is "differs": findings with their cause (tests/test_papers_book.py)
+EXPECTED_DIFFERS = {
+    "ocp_tutorial": {
+        "tutorial: single shooting from u = 0, full-step Gauss-Newton SQP, iterations to 1e-5",
+        "tutorial: multiple shooting initialised by simulation, iterations to converge",
+    },
+}
+
+
 @pytest.mark.parametrize("key", [r.key for r in demo_reproductions.REPRODUCTIONS])
 def test_demo_reproduction_rows_and_figures(tmp_path, key):
     """Every reproduction computes rows that hold (a value, a published value or
@@ -436,17 +445,18 @@ def test_demo_reproduction_rows_and_figures(tmp_path, key):
     repro = {r.key: r for r in demo_reproductions.REPRODUCTIONS}[key]
     rec = demo_reproductions.run_reproduction(tmp_path, repro, **TINY.get(key, {}))
     assert rec["error"] is None, rec["error"]
-    assert rec["total"] >= 2 and rec["passed"] == rec["total"], [
-        (r["quantity"], r["ours"]) for r in rec["rows"] if not r["ok"]
-    ]
+    differs = {r["quantity"] for r in rec["rows"] if r["verdict"] == "differs"}
+    assert rec["total"] >= 2 and differs == EXPECTED_DIFFERS.get(key, set()), differs
     for r in rec["rows"]:
-        assert r["ours"] is not None and r["published"] is not None and r["source"], r
-        if r["compare"] != "check":
+        assert r["ours"] is not None and r["source"], r
+        assert r["published"] is not None or r["kind"] == "regression", r
+        assert r["verdict"] != "differs" or r["cause"], r  # a finding says its cause
+        if r["compare"] != "check" and r["verdict"] == "reproduced":
             assert np.isfinite(r["ours"]), r
     assert rec["figures"]
     for f in rec["figures"]:
         assert f.endswith(".png") and (tmp_path / f).stat().st_size > 10_000
-    assert demo_reproductions.reproduction_ok(rec)
+    assert demo_reproductions.reproduction_ok(rec) == (not differs)
 
 
 def test_demo_reproduction_values(tmp_path):
@@ -454,10 +464,13 @@ def test_demo_reproduction_values(tmp_path):
     by_key = {r.key: r for r in demo_reproductions.REPRODUCTIONS}
     rec = demo_reproductions.run_reproduction(tmp_path, by_key["compass_gait"])
     rows = {r["quantity"]: r for r in rec["rows"]}
-    step = rows["compass.step_time (phid = -0.1)"]
-    assert step["published"] == 3.853 and abs(step["ours"] - 3.853) < 1e-3
-    assert abs(rows["compass.theta0 (phid = -0.1)"]["ours"] - 0.1534) < 1e-3
-    assert abs(rows["compass.flip_phid (fast retraction)"]["ours"] + 0.1853) < 2e-3
+    step = rows["compass.nominal step time"]
+    assert step["published"] == "3.853" and step["kind"] == "published-number"
+    assert step["ours"] == pytest.approx(3.8550425, abs=1e-6)  # within theta0's rounding
+    assert step["verdict"] == "reproduced" and 0.011 < step["tolerance"] < 0.013
+    flip = rows["compass.flip_phid (fast retraction: lower end of the stable range)"]
+    assert flip["published"] == "-0.18" and flip["ours"] == pytest.approx(-0.18455, abs=1e-4)
+    assert not any("theta0" in q for q in rows)  # theta0 = phi_lc / 2 by construction
     rec = demo_reproductions.run_reproduction(
         tmp_path, by_key["slip_stability_map"], n=6, forward_steps=10
     )

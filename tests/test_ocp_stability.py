@@ -36,10 +36,10 @@ def optimum(cg):
 
 def test_radius_matches_floquet_values(cg):
     """rho at phid = 0 is the orbits layer's 0.9088 (the passive swing leg) and at
-    phid = -0.1 the flip multiplier's modulus 0.5279 (tests/test_orbits_floquet.py)."""
+    phid = -0.1 the flip multiplier's modulus 0.5288 (tests/test_orbits_floquet.py)."""
     rho = SpectralRadius(cg, ["phid"])
     assert rho([0.0]) == pytest.approx(0.9088, abs=1e-4)
-    assert rho([-0.1]) == pytest.approx(0.5279, abs=1e-4)
+    assert rho([-0.1]) == pytest.approx(0.5288, abs=1e-4)
     assert rho([5.0]) == rho.failure_value  # no gait there: the failure value, not a crash
     assert not rho.evaluations[-1].found and rho.evaluations[-1].message
 
@@ -64,7 +64,9 @@ def test_minimum_is_the_kink_where_two_multipliers_meet(cg, optimum):
     for side in (-0.01, 0.01):  # a local minimum
         assert rho([kink + side]) > optimum.optimum.spectral_radius + 1e-3
     # the gait itself stays the chapter's nominal one (the swing line passes (T_lc, phi_lc))
-    assert optimum.optimum.fixed_point.period == pytest.approx(3.853, abs=1e-3)
+    assert optimum.optimum.fixed_point.period == pytest.approx(
+        compass_gait.NOMINAL_STEP_TIME, abs=1e-9
+    )
 
 
 def test_robustness_of_the_optimised_gait(cg, optimum):

@@ -92,7 +92,9 @@ def test_rk4_step_converges_to_adaptive_simulation_with_order_four():
 
 
 def test_resimulation_reports_the_discretization_error():
-    sol = solve_tutorial("multiple_shooting")
+    # converged far below the book's 1e-5, so the continuity defects do not mask the
+    # discretization error
+    sol = solve_tutorial("multiple_shooting", tol=1e-10)
     res = sol.resimulate()
     # RK4 with 4 steps of 25 ms on a slow system: the replay agrees to ~1e-9
     assert res.mismatch < 1e-7
@@ -109,3 +111,25 @@ def test_interpolation_and_accessors():
     assert len(tc) == len(u) == 30
     d = sol.as_dict()
     assert d["status"] == sol.status and d["iterations"] == sol.iterations
+
+
+def test_iterates_as_the_chapter_reports_them():
+    """The printed problem (bound 1 - x >= 0), full-step Gauss-Newton SQP, iterate by
+    iterate (Figs. 5 and 7). Multiple shooting from the clipped simulation: iterate 1 is
+    0.30 from the solution (single shooting's is 15), the terminal constraint holds at
+    once (it is linear), iterates contract linearly (GN with a nonzero residual) and reach
+    1e-5 at iterate 4 (the chapter: 1 + 2). Single shooting from u = 0 leaves the bound
+    (x up to 15) and then stalls: a finding of the ledger, not hidden. Without the bound it
+    needs 8 iterations (the chapter's 7 are for the bounded problem)."""
+    from eigengait.ocp.tutorial import iterate_distances
+
+    ms = iterate_distances("multiple_shooting")
+    assert ms["iterations"] == 4 and ms["status"] == "Solve_Succeeded"
+    assert ms["distances"][0] == pytest.approx(0.30, abs=0.01)
+    assert ms["distances"][2] == pytest.approx(5.4e-4, rel=0.05)
+    assert abs(ms["terminal"][0]) < 1e-12
+    ss = iterate_distances("single_shooting", max_iter=4)
+    assert ss["iterations"] is None and ss["max_x"][0] > 10
+    assert ss["distances"][-1] > 10  # stalled
+    free = iterate_distances("single_shooting", x_max=np.inf)
+    assert free["iterations"] == 8

@@ -54,10 +54,12 @@ def test_orbit_compass_gait_with_fd_and_plot(capsys, tmp_path):
     )
     assert code == 0 and png.stat().st_size > 5000
     assert doc["jacobian_fd_max_deviation"] < 1e-6
-    assert doc["period"] == pytest.approx(3.853, abs=1e-3)
+    # T_lc is the computed nominal step time: the gait is the nominal one (3.8550 s)
+    assert doc["period"] == pytest.approx(3.8550425, abs=1e-6)
+    assert doc["method"] == "newton" and doc["held"] == {}  # heel strike loses energy
     assert [m[0] for m in doc["multipliers"]] == [
-        pytest.approx(-0.52795, abs=1e-4),
-        pytest.approx(0.42244, abs=1e-4),
+        pytest.approx(-0.52883, abs=1e-4),
+        pytest.approx(0.42174, abs=1e-4),
     ]
 
 
@@ -72,7 +74,7 @@ def test_orbit_two_step_deadbeat(capsys):
         "--step-set",
         "phid=0",
         "--step-set",
-        "phid=-0.1251704166",
+        "phid=-0.1247966420",
     )
     assert code == 0 and doc["steps"] == 2
     assert doc["spectral_radius"] < 1e-6 and doc["stable"]
@@ -86,7 +88,7 @@ def test_orbit_two_step_deadbeat(capsys):
         "--step-set",
         "phid=0",
         "--step-set",
-        "phid=-0.1251704166",
+        "phid=-0.1247966420",
     )
     assert code == 0 and "verdict: stable" in out
 
@@ -204,3 +206,19 @@ def test_errors(capsys, argv, code, fragments):
     one_error_line(err, *fragments)
     got, out, _ = run(capsys, *argv, "--json")
     assert got == code and json.loads(out)["error"]["exit_code"] == code
+
+
+def test_orbit_holds_the_conserved_energy_by_default(capsys):
+    """The README's example: SLIP's energy is held at the guess's value (and said so);
+    ``--hold none`` releases it and Newton lands on another member of the family."""
+    code, doc, _ = run_json(capsys, "orbit", "slip", "--section", "apex", "--guess", "y=1,vx=5")
+    assert code == 0 and doc["held"] == {"energy": pytest.approx(1784.8, abs=1e-6)}
+    assert doc["neutral_directions"] == 0 and doc["method"] == "newton"
+    assert doc["fixed_point"]["y"] == pytest.approx(0.9402671, abs=1e-6)
+    code, out, _ = run(capsys, "orbit", "slip", "--section", "apex", "--guess", "y=1,vx=5")
+    assert "held at the guess's value (conserved by the map; --hold none releases)" in out
+    code, free, _ = run_json(
+        capsys, "orbit", "slip", "--section", "apex", "--guess", "y=1,vx=5", "--hold", "none"
+    )
+    assert code == 0 and free["held"] == {} and free["neutral_directions"] == 1
+    assert abs(free["fixed_point"]["y"] - doc["fixed_point"]["y"]) > 1e-4

@@ -83,9 +83,11 @@ def test_compass_gait_family_in_retraction_speed():
     up = continue_gait_family(pm, fp, "phid", (-0.3, 0.1), options=opts)
     down = continue_gait_family(pm, fp, "phid", (-0.3, 0.1), direction=-1, options=opts)
     ((k_up, p_up),), ((k_dn, p_dn),) = _kinds(up), _kinds(down)
-    assert k_up == "branch" and p_up == pytest.approx(0.0079, abs=2e-3)  # mu through +1
-    assert k_dn == "flip" and p_dn == pytest.approx(-0.1853, abs=2e-3)
-    assert np.ptp(up.Z[:, 0]) < 1e-4  # the same gait for every phid
+    # mu through +1 at 0.00858 and -1 at -0.18455 (brentq in papers.book.compass_gait);
+    # the family's interpolated detections are within 2e-3
+    assert k_up == "branch" and p_up == pytest.approx(0.0086, abs=2e-3)
+    assert k_dn == "flip" and p_dn == pytest.approx(-0.1846, abs=2e-3)
+    assert np.ptp(up.Z[:, 0]) < 1e-9  # the same gait for every phid
     assert up.stats["map_jacobians"] >= len(up.values)
 
 

@@ -121,18 +121,24 @@ def test_slip_monodromy_has_the_flow_multiplier(slip_map):
 
 
 def test_compass_gait_nominal_gait(cg_map):
-    """Spec B2: theta = 0.1534, thetad = -0.1561, step time 3.853 s (to 1e-3) with
-    retraction; the swing line through (T_lc, phi_lc) keeps the gait for every phid."""
-    for phid in (-0.05, -0.1, -0.15):
+    """Spec B2: theta = 0.1534, thetad = -0.1561, step time 3.853 s. T_lc defaults to the
+    computed step time of the gait that starts at theta = phi_lc / 2 (3.8550 s, within the
+    rounding of the printed theta), so the swing line passes the nominal heel strike and
+    the gait is the same for every phid."""
+    from eigengait.papers.book.compass_gait import nominal_gait
+
+    nom = nominal_gait(cg_map)
+    assert nom.free["T_lc"] == pytest.approx(compass_gait.NOMINAL_STEP_TIME, abs=1e-9)
+    assert nom.z[1] == pytest.approx(-0.1561, abs=5e-5)
+    # closed form of the passive gait: thetad-^2 sin^2(phi) = 4 sin(theta0) sin(gamma)
+    th, g = 0.1534, 0.004
+    closed = -np.sqrt(4 * np.sin(th) * np.sin(g)) / np.sin(2 * th) * np.cos(2 * th)
+    assert nom.z[1] == pytest.approx(closed, abs=1e-9)
+    for phid in (-0.05, -0.1, -0.15, 0.0):
         fp = find_fixed_point(cg_map, params={"phid": phid}, options=NewtonOptions(tol=1e-12))
-        assert fp.residual < 1e-9
-        assert fp.z[0] == pytest.approx(0.1534, abs=1e-3)
-        assert fp.z[1] == pytest.approx(-0.1561, abs=1e-3)
-        assert fp.period == pytest.approx(3.853, abs=1e-3)
-    fp0 = find_fixed_point(cg_map, params={"phid": 0.0})  # the fixed swing leg
-    assert fp0.z[0] == pytest.approx(0.1534, abs=1e-12)  # theta+ = phi_lc / 2 exactly
-    assert fp0.z[1] == pytest.approx(-0.1561, abs=1e-3)
-    assert fp0.period == pytest.approx(3.853, abs=3e-3)  # 3.8550: see docs/orbits.md
+        assert fp.residual < 1e-9 and not fp.held  # heel strike loses energy: nothing held
+        assert np.abs(fp.z - nom.z).max() < 1e-9
+        assert fp.period == pytest.approx(nom.free["T_lc"], abs=1e-9)
 
 
 def test_compass_gait_stability_over_retraction(cg_map):
@@ -170,13 +176,13 @@ def test_compass_gait_two_step_deadbeat(cg_map):
         return np.trace(find_fixed_point(two, params={"phid": phid2}).jacobian)
 
     phid2 = brentq(trace, -0.3, -0.05, xtol=1e-12)
-    assert phid2 == pytest.approx(-0.12517, abs=1e-4)
+    assert phid2 == pytest.approx(-0.12480, abs=1e-4)
     fp = find_fixed_point(two, params={"phid": phid2})
     A = fp.jacobian
     assert np.abs(A @ A).max() < 1e-9 * np.abs(A).max() ** 2  # nilpotent
     fl = floquet_multipliers(two, fp)
     assert fl.stable and fl.spectral_radius == 0.0 and len(fl.trivial) == 2
-    assert fp.period == pytest.approx(2 * 3.853, abs=2e-3)
+    assert fp.period == pytest.approx(2 * compass_gait.NOMINAL_STEP_TIME, abs=1e-9)
 
 
 def test_lls_trivial_multipliers_and_cop():

@@ -134,8 +134,10 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--hold",
         metavar="Q,...",
-        help="fix these states/outputs at their value "
-        "at the guess (e.g. energy for a conservative runner)",
+        help="fix these states/outputs at their value at the guess; default: the "
+        "quantities the map conserves at the guess (the energy of a conservative runner), "
+        "so a family of fixed points gives the member at the guess's energy; 'none': hold "
+        "nothing",
     )
     p.add_argument("--free", metavar="P,...", help="parameters solved for as unknowns")
     p.add_argument("--steps", type=int, default=1, help="section crossings per map")
@@ -178,7 +180,7 @@ def _setup_map(args, *, compile: bool = False):
         parse_options,
     )
     from eigengait.orbits import PoincareMap
-    from eigengait.orbits.newton import FixConditions
+    from eigengait.orbits.newton import FixConditions, held_values
 
     params = parse_assignments(args.set, "--set")
     guess = parse_assignments(args.guess, "--guess")
@@ -228,16 +230,28 @@ def _setup_map(args, *, compile: bool = False):
         **closed_loop,
     )
     hold = _names(args.hold)
-    if hold:
-        held = FixConditions(pmap, dict.fromkeys(hold, 0.0))
-        x0 = pmap.embed(pmap.reduce(pmap.base))
-        values = held.evaluate(x0, pmap.params)[0]
-        for n, v in zip(hold, values, strict=True):
-            if n in fix:
-                raise UsageError(f"--hold: {n!r} is also given in --fix")
-            fix[n] = float(v)
+    for n in hold:
+        if n in fix:
+            raise UsageError(f"--hold: {n!r} is also given in --fix")
+    if hold == ["none"]:
+        hold = None
+    elif not hold:
+        hold = "auto"
+    z0 = pmap.reduce(pmap.base)
+    args.held = held_values(pmap, z0, pmap.params, hold, exclude=fix)
+    fix.update(args.held)
     FixConditions(pmap, fix)  # validates the names
     return system, pmap, fix, free
+
+
+def _held_line(args) -> list[str]:
+    """The text line saying which quantities were held at the guess's value."""
+    held = getattr(args, "held", {})
+    if not held:
+        return []
+    how = "given by --hold" if args.hold else "conserved by the map; --hold none releases"
+    values = ", ".join(f"{k} = {v:.10g}" for k, v in held.items())
+    return [f"held at the guess's value ({how}): {values}"]
 
 
 def _settle(system, section: str, guess: dict, params: dict, t_final: float, closed_loop: dict):
@@ -310,11 +324,20 @@ def _axis(flag: str, text: str, *, need_n: bool = True):
 
 # -- commands ---------------------------------------------------------------------------------
 def cmd_orbit(args: argparse.Namespace) -> tuple[dict, str]:
-    from eigengait.orbits import find_fixed_point, floquet_multipliers
+    from eigengait.orbits import floquet_multipliers, robust_fixed_point
 
     _check_file("--plot", args.plot, (".png", ".svg", ".pdf"))
     system, pmap, fix, free = _setup_map(args)
-    fp = find_fixed_point(pmap, params=None, free=free, fix=fix, options=_newton_options(args))
+    # Newton; if it fails, continuation from the gait at the model's default parameters,
+    # then settling by simulation (the result says which was used)
+    fp = robust_fixed_point(
+        pmap,
+        free=free,
+        fix=fix,
+        hold=None,
+        options=_newton_options(args),
+        anchor_params=[system.parameter_vector()],
+    )
     fl = floquet_multipliers(pmap, fp)
     payload = {
         "model": system.name,
@@ -327,6 +350,9 @@ def cmd_orbit(args: argparse.Namespace) -> tuple[dict, str]:
         "state": fp.state_dict(),
         "free_params": fp.free,
         "fix": fix,
+        "held": dict(getattr(args, "held", {})),
+        "neutral_directions": fp.neutral,
+        "method": fp.method,
         "period": fp.period,
         "events": list(fp.events),
         "multipliers": _pairs(fl.nontrivial),
@@ -356,6 +382,8 @@ def cmd_orbit(args: argparse.Namespace) -> tuple[dict, str]:
         payload["files"]["plot"] = str(args.plot)
     lines = [
         f"{system.name}: fixed point on section {pmap.event!r} ({fp.message})",
+        *_held_line(args),
+        *([f"found by {fp.method}"] if fp.method != "newton" else []),
         *(f"  {k:<12} = {v:.10g}" for k, v in payload["fixed_point"].items()),
         f"period = {fp.period:.8g} s, events: {', '.join(fp.events)}",
         "multipliers (non-trivial): " + ", ".join(_number(m, 6) for m in fl.nontrivial),
@@ -395,7 +423,7 @@ def cmd_gait_family(args: argparse.Namespace) -> tuple[dict, str]:
     if args.n < 2:
         raise UsageError(f"--n must be >= 2, got {args.n}")
     system, pmap, fix, free = _setup_map(args)
-    start = find_fixed_point(pmap, free=free, fix=fix, options=_newton_options(args))
+    start = find_fixed_point(pmap, free=free, fix=fix, hold=None, options=_newton_options(args))
     opts = ContinuationOptions(step=args.step, max_points=args.n, max_step=max(0.1, args.step))
     dirs = {"up": (1,), "down": (-1,), "both": (1, -1)}[args.direction]
     fams = [
@@ -441,7 +469,9 @@ def cmd_stability_map(args: argparse.Namespace) -> tuple[dict, str]:
         )
     guess = None
     try:  # start every grid point from the fixed point at the base parameters if it exists
-        guess = find_fixed_point(pmap, fix=fix, options=_newton_options(args), throw=False)
+        guess = find_fixed_point(
+            pmap, fix=fix, hold=None, options=_newton_options(args), throw=False
+        )
         guess = guess if guess.converged else None
     except Exception:  # the guess itself may fall; the grid still runs
         guess = None
@@ -488,7 +518,7 @@ def cmd_basin(args: argparse.Namespace) -> tuple[dict, str]:
     _check_file("--plot", args.plot, (".png", ".svg", ".pdf"))
     xa, ya = _axis("--x", args.x), _axis("--y", args.y)
     system, pmap, fix, free = _setup_map(args, compile=args.compile)
-    fp = find_fixed_point(pmap, free=free, fix=fix, options=_newton_options(args))
+    fp = find_fixed_point(pmap, free=free, fix=fix, hold=None, options=_newton_options(args))
     basin = basin_of_attraction(
         pmap, fp, dict([xa, ya]), n_steps=args.returns, tol=args.converge_tol
     )

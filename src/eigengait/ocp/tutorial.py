@@ -1,18 +1,26 @@
 """The tutorial problem of the book's multiple-shooting chapter (Diehl, Bock, Diedam,
 Wieber, "Fast direct multiple shooting algorithms for optimal robot control", in Fast
-Motions in Biomechanics and Robotics, 2006; spec M1):
+Motions in Biomechanics and Robotics, 2006, Sect. 2, "A Tutorial Example"; spec M1):
 
-    min int_0^3 x^2 + u^2 dt,  xd = (1 + x) x + u,  x(0) = 0.05,  x(3) = 0,  |u| <= 1,
+    min int_0^3 x^2 + u^2 dt,  xd = (1 + x) x + u,  x(0) = 0.05,  x(3) = 0,
+    1 - x(t) >= 0,  1 - u(t) >= 0,  1 + u(t) >= 0,
 
-``N = 30`` intervals. For ``x >= (sqrt 5 - 1)/2 = 0.618`` the growth cannot be stopped
-with ``|u| <= 1``, so a state bound keeps ``x`` below that region.
+``N = 30`` control intervals; the path constraints hold at the grid points (the chapter
+discretizes them so, Sect. 2.2). For ``x >= 0.618`` the growth cannot be stopped with
+``|u| <= 1``.
 
-ASSUMPTIONS (the spec does not print them): the state bound is ``-1 <= x <= 0.6`` (just
-below 0.618); the book's solver is a full-step Gauss-Newton SQP, here the NLP is solved
-by IPOPT (exact Hessian) and by CasADi's ``sqpmethod`` with full steps (no line search,
-exact Hessian, QP solver ``qrqp``); iteration counts are those solvers' counts to the
-tolerance 1e-5 (the book's), so they are comparable to the book's 7 (single shooting)
-and 2-3 (multiple shooting), not identical algorithms.
+The book's solver is a full-step SQP with the Gauss-Newton Hessian; so is the default
+here: CasADi's ``sqpmethod`` without line search, the Gauss-Newton Hessian ``2 J_r^T J_r``
+of the least-squares residual ``r = (x, u)`` (``SolverOptions(hessian="gauss-newton")``,
+QP solver ``qrqp``); ``solver="ipopt"`` solves the same NLP with IPOPT and the exact
+Hessian. Iterations are counted as the chapter does: the number of SQP iterations until
+the iterate is within ``1e-5`` of the solution (:func:`iterate_distances`).
+
+ASSUMPTIONS (the chapter is silent): the OCR'd bounds show ``1 - x(t)`` and the two
+control bounds; no lower state bound is printed and none is imposed; each control interval
+is integrated by 4 RK4 steps (the chapter uses an adaptive integrator); the accuracy
+``1e-5`` is read as the max-norm distance of the iterate (controls and node states) to
+the converged solution.
 """
 
 from __future__ import annotations
@@ -30,8 +38,9 @@ from eigengait.ocp.problem import OCP
 from eigengait.ocp.solution import OCPSolution
 from eigengait.ocp.solve import SolverOptions, solve_ocp
 
-BOOK_ITERATIONS = {"single_shooting": 7, "multiple_shooting": "2-3"}
-X_MAX = 0.6
+BOOK_ITERATIONS = {"single_shooting": 7, "multiple_shooting": "1 + 2"}
+#: The printed state bound ``1 - x(t) >= 0``.
+X_MAX = 1.0
 
 
 @functools.cache
@@ -55,7 +64,7 @@ def tutorial_ocp(*, intervals: int = 30, x_max: float = X_MAX) -> OCP:
     b.phase("flow", duration=3.0, intervals=intervals)
     b.initial_state({"x": 0.05})
     b.final_state({"x": 0.0})
-    b.bound_state("x", -1.0, x_max)
+    b.bound_state("x", -np.inf, x_max)
     b.least_squares(ca.vertcat(x, u))
     return b.build()
 
@@ -77,7 +86,8 @@ def solve_tutorial(
     x_max: float = X_MAX,
 ) -> OCPSolution:
     """Solve the tutorial problem with ``method`` from the book's initialisation
-    (``solver="sqpmethod"``: full-step Gauss-Newton SQP)."""
+    (``solver="sqpmethod"``: full-step SQP with the Gauss-Newton Hessian; ``"ipopt"``:
+    IPOPT with the exact Hessian)."""
     ocp = tutorial_ocp(intervals=intervals, x_max=x_max)
     opts = SolverOptions(
         solver=solver,
@@ -88,27 +98,82 @@ def solve_tutorial(
     return solve_ocp(ocp, tutorial_guess(ocp, method), method=method, options=opts)
 
 
+def _options(solver: str, tol: float = 1e-5, max_iter: int = 3000) -> SolverOptions:
+    return SolverOptions(
+        solver=solver,
+        tol=tol,
+        max_iter=max_iter,
+        line_search=solver != "sqpmethod",
+        hessian="gauss-newton" if solver == "sqpmethod" else "exact",
+        throw=False,
+    )
+
+
+def _w(sol: OCPSolution) -> np.ndarray:
+    ph = sol.phases[0]
+    return np.concatenate([ph.v.ravel(), ph.x.ravel()])
+
+
+def iterate_distances(
+    method: str,
+    *,
+    x_max: float = X_MAX,
+    intervals: int = 30,
+    max_iter: int = 15,
+    accuracy: float = 1e-5,
+) -> dict:
+    """The full-step Gauss-Newton SQP iterates of ``method`` from the book's
+    initialisation, as the chapter reports them (Figs. 5 and 7): ``distances[k-1]`` is the
+    max-norm distance of iterate ``k`` (controls and node states) to the solution (IPOPT
+    to 1e-12 from the multiple-shooting initialisation); ``iterations`` the first ``k``
+    within ``accuracy`` (``None`` if none of ``max_iter``), ``max_x`` the largest node
+    state and ``terminal`` the final state ``x(3)`` of each iterate, ``status`` the
+    solver's last status. Iterate ``k`` is the result of ``sqpmethod`` stopped after
+    ``k`` iterations (deterministic full steps)."""
+    ocp = tutorial_ocp(intervals=intervals, x_max=x_max)
+    ref = solve_ocp(
+        ocp,
+        tutorial_guess(ocp, "multiple_shooting"),
+        method="multiple_shooting",
+        options=_options("ipopt", tol=1e-12),
+    )
+    w_ref, guess = _w(ref), tutorial_guess(ocp, method)
+    dist, max_x, terminal, status, iterations = [], [], [], "", None
+    for k in range(1, max_iter + 1):
+        sol = solve_ocp(ocp, guess, method=method, options=_options("sqpmethod", max_iter=k))
+        w = _w(sol)
+        dist.append(float(np.abs(w - w_ref).max()) if np.all(np.isfinite(w)) else np.inf)
+        max_x.append(float(np.max(sol.phases[0].x)))
+        terminal.append(float(sol.phases[0].x[-1, 0]))
+        status = sol.status
+        if iterations is None and dist[-1] <= accuracy:
+            iterations = k
+            break
+        if sol.iterations < k:  # the solver stopped by itself (converged or failed)
+            break
+    return {
+        "distances": dist,
+        "iterations": iterations,
+        "max_x": max_x,
+        "terminal": terminal,
+        "status": status,
+        "reference_cost": ref.cost,
+    }
+
+
 def compare_shooting(*, intervals: int = 30) -> dict:
     """Iterations and optimal cost of single vs multiple shooting from the book's
-    initialisations, with the Gauss-Newton full-step SQP (the book's method) and IPOPT.
-
-    Single shooting from ``u = 0`` starts on a trajectory that leaves the bound
-    ``x <= 0.6`` by a factor 36; its first Gauss-Newton QP is then infeasible, so single
-    shooting is also run without the state bound (``x_max = inf``, row ``.../no bound``).
-    """
+    initialisations, with the full-step Gauss-Newton SQP (the book's method) and IPOPT,
+    on the printed problem and, for single shooting, also without the state bound
+    (``x_max = inf``, key ``.../no bound``)."""
     rows = {}
     cases = [("single_shooting", X_MAX), ("single_shooting", np.inf), ("multiple_shooting", X_MAX)]
     for method, x_max in cases:
         ocp = tutorial_ocp(intervals=intervals, x_max=x_max)
         for solver in ("sqpmethod", "ipopt"):
-            opts = SolverOptions(
-                solver=solver,
-                tol=1e-5,
-                line_search=solver != "sqpmethod",
-                hessian="gauss-newton" if solver == "sqpmethod" else "exact",
-                throw=False,
+            sol = solve_ocp(
+                ocp, tutorial_guess(ocp, method), method=method, options=_options(solver)
             )
-            sol = solve_ocp(ocp, tutorial_guess(ocp, method), method=method, options=opts)
             key = f"{method}/{'gauss-newton' if solver == 'sqpmethod' else 'ipopt'}"
             rows[key + ("" if np.isfinite(x_max) else "/no bound")] = {
                 "iterations": sol.iterations,

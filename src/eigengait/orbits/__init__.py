@@ -26,6 +26,7 @@ from eigengait.orbits.continuation import (
     join_families,
 )
 from eigengait.orbits.controllers import swing_leg_retraction
+from eigengait.orbits.fallback import robust_fixed_point
 from eigengait.orbits.floquet import (
     Floquet,
     Monodromy,
@@ -65,6 +66,7 @@ __all__ = [
     "floquet_multipliers",
     "join_families",
     "monodromy_matrix",
+    "robust_fixed_point",
     "stability_map",
     "swing_leg_retraction",
 ]

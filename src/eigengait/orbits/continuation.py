@@ -161,13 +161,16 @@ def continue_gait_family(
 ) -> GaitFamily:
     """Follow the fixed point ``start`` as ``parameter`` moves inside ``stop = (lo, hi)``.
 
-    ``parameter`` is a model parameter or a key of ``fix``; ``direction`` +1 starts
+    ``parameter`` is a model parameter or a key of ``fix``; the quantities
+    :func:`~eigengait.orbits.newton.find_fixed_point` held at the start
+    (``start.held``, e.g. a conserved energy) stay held unless ``fix`` says otherwise;
+    ``direction`` +1 starts
     towards larger values; ``floquet`` holds keyword arguments of
     :func:`~eigengait.orbits.floquet.floquet_multipliers` (``symmetries``, ``families``).
     """
     opts = options or ContinuationOptions()
     lo, hi = sorted(map(float, stop))
-    fix = dict(fix or {})
+    fix = {**getattr(start, "held", {}), **dict(fix or {})}  # what Newton held at the start
     names = pmap.system.parameter_names
     for f in free:
         if f not in names:

@@ -15,18 +15,32 @@ each step solves the linearised equations in the least-squares sense (``numpy.li
 lstsq``, minimum norm if there are fewer). A backtracking line search halves the step when
 the residual grows or the trial state falls. This is the Newton iteration on return maps
 of the book's chapters (spec M2; Wisse et al. use it to 1e-9 on the compass gait, B2).
+
+A fixed point that is not isolated must not land on an arbitrary member of its family.
+With ``hold="auto"`` (the default) the outputs of :data:`CONSERVED_CANDIDATES` that the
+map conserves at the guess (``h(P(z0)) = h(z0)`` to ``hold_rtol`` and ``grad h^T A =
+grad h^T`` to 1e-6: the energy of SLIP or LLS; not the compass gait, which loses energy at
+heel strike) are held at the guess's value, unless ``fix`` conditions are given (they
+choose the member themselves), and the result says so (``FixedPoint.held``, its
+message); ``hold=()`` releases them, ``hold=("energy",)`` holds the named ones whether
+conserved or not. The directions that stay neutral after that (a symmetry: the LLS heading) are counted in
+``FixedPoint.neutral`` (singular values of the Newton matrix below ``neutral_tol``); the
+least-squares step does not move along them.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
 
 from eigengait.errors import ModelError, unknown_name
 from eigengait.orbits.poincare import OrbitError, PoincareMap
+
+#: Outputs that ``hold="auto"`` tests as conserved quantities of the map.
+CONSERVED_CANDIDATES = ("energy",)
 
 
 @dataclass(frozen=True)
@@ -35,7 +49,10 @@ class NewtonOptions:
 
     ``tol``: convergence when the largest scaled residual is below it; ``max_iter``;
     ``jacobian``: ``"exact"`` (simulation sensitivities) or ``"fd"`` (finite differences
-    with step ``fd_step``); ``min_step``: smallest line-search factor.
+    with step ``fd_step``); ``min_step``: smallest line-search factor; ``hold_rtol``: an
+    output counts as conserved by the map when one return changes it by less than this
+    (relative to ``max(1, |h|)``); ``neutral_tol``: singular values of the Newton matrix
+    below it (relative to the largest) count as neutral directions.
     """
 
     tol: float = 1e-10
@@ -43,6 +60,8 @@ class NewtonOptions:
     jacobian: str = "exact"
     fd_step: float = 1e-4
     min_step: float = 1.0 / 64
+    hold_rtol: float = 1e-7
+    neutral_tol: float = 1e-7
 
     def __post_init__(self) -> None:
         if not 0 < self.tol < 1:
@@ -65,7 +84,10 @@ class FixedPoint:
     (np,) with the solved values of the ``free`` parameters; ``period`` the time of one
     map (all steps); ``jacobian`` (nz, nz) the exact ``dP/dz`` at ``z``; ``residual`` the
     largest scaled residual; ``status`` ``"converged"``, ``"max_iter"`` or
-    ``"line_search_failed"`` with a ``message``; ``history`` the residual per iteration.
+    ``"line_search_failed"`` with a ``message``; ``history`` the residual per iteration;
+    ``held``: the conserved outputs held at the guess's value (``hold``), ``neutral``: the
+    number of neutral directions left (symmetries), ``method``: how the point was found
+    (``"newton"``, or the fallback of :func:`eigengait.orbits.fallback.robust_fixed_point`).
     """
 
     z: np.ndarray
@@ -83,6 +105,9 @@ class FixedPoint:
     status: str
     message: str
     history: tuple[float, ...] = field(default=())
+    held: dict[str, float] = field(default_factory=dict)
+    neutral: int = 0
+    method: str = "newton"
 
     @property
     def converged(self) -> bool:
@@ -106,6 +131,9 @@ class FixedPoint:
             "status": self.status,
             "message": self.message,
             "jacobian": self.jacobian.tolist(),
+            "held": dict(self.held),
+            "neutral_directions": self.neutral,
+            "method": self.method,
         }
 
 
@@ -163,6 +191,7 @@ def find_fixed_point(
     params=None,
     free: Sequence[str] = (),
     fix: Mapping[str, float] | None = None,
+    hold: str | Sequence[str] | None = "auto",
     options: NewtonOptions | None = None,
     throw: bool = True,
 ) -> FixedPoint:
@@ -181,6 +210,11 @@ def find_fixed_point(
         Parameter names solved for as unknowns.
     fix:
         Extra conditions ``name -> value`` on states or outputs at the section.
+    hold:
+        States/outputs held at their value at the guess: ``"auto"`` (default) those of
+        :data:`CONSERVED_CANDIDATES` that the map conserves (module doc), a sequence of
+        names (held whether conserved or not), or ``None``/``()`` for none. Names given in
+        ``fix`` are not held again.
     throw:
         Raise :class:`OrbitError` (``status="not_converged"``, ``partial`` = the best
         iterate as a :class:`FixedPoint`) if Newton fails; ``False`` returns it instead.
@@ -201,7 +235,8 @@ def find_fixed_point(
         if f not in names:
             raise unknown_name("parameter", f, names)
     idx = [names.index(f) for f in free]
-    fixes = FixConditions(pmap, fix)
+    held = held_values(pmap, z0, p0, hold, exclude=fix or {}, rtol=opts.hold_rtol)
+    fixes = FixConditions(pmap, {**held, **(fix or {})})
     nz = pmap.nz
 
     def params_of(w):
@@ -273,7 +308,18 @@ def find_fixed_point(
     if status == "converged":
         best = (float(np.abs(R).max()), w, jac)
         message = f"converged in {it} iterations (residual {best[0]:.3g})"
+    sv = np.linalg.svd(J, compute_uv=False)
+    neutral = int(np.sum(sv <= opts.neutral_tol * max(sv.max(initial=0.0), 1.0))) + max(
+        0, J.shape[1] - J.shape[0]
+    )
+    if held:
+        message += "; held at the guess's value (conserved by the map; hold=() releases): " + (
+            ", ".join(f"{k} = {v:.10g}" for k, v in held.items())
+        )
+    if neutral:
+        message += f"; {neutral} neutral direction(s) left (symmetry or family)"
     fp = _fixed_point(pmap, best, params_of(best[1]), free, it, status, message, history)
+    fp = replace(fp, held=held, neutral=neutral)
     if status != "converged" and throw:
         raise OrbitError(
             f"{pmap.system.name}: fixed point not found: {message}; best "
@@ -283,6 +329,60 @@ def find_fixed_point(
             partial=fp,
         )
     return fp
+
+
+def held_values(
+    pmap: PoincareMap,
+    z0: np.ndarray,
+    p0: np.ndarray,
+    hold: str | Sequence[str] | None,
+    *,
+    exclude: Mapping[str, float] = {},
+    rtol: float = 1e-7,
+) -> dict[str, float]:
+    """The values at the guess ``z0`` of the quantities ``hold`` selects (see
+    :func:`find_fixed_point`): ``"auto"`` keeps those of :data:`CONSERVED_CANDIDATES` that
+    one return of the map from ``z0`` changes by less than ``rtol max(1, |h|)`` (and whose
+    gradient the map's Jacobian conserves), none when the caller gives ``fix`` conditions
+    (``exclude``: they choose the member of the family); named ones are held except those
+    in ``exclude``."""
+    if hold is None:
+        return {}
+    auto = isinstance(hold, str) and hold == "auto"
+    if auto and exclude:
+        return {}  # the caller's fix conditions choose the member of the family
+    if isinstance(hold, str) and not auto:
+        hold = [hold]
+    outputs = pmap.system.output_names(pmap.mode)
+    names = (
+        [n for n in CONSERVED_CANDIDATES if n in outputs]
+        if auto
+        else [n for n in hold if n not in exclude]
+    )
+    names = [n for n in names if n not in exclude]
+    if not names:
+        return {}
+    fixes = FixConditions(pmap, dict.fromkeys(names, 0.0))  # validates the names
+    x0 = pmap.embed(z0, p0)
+    h0 = fixes.evaluate(x0, p0)[0]
+    if auto:
+        ret = pmap.evaluate(z0, p0, throw=False)
+        if not ret.reached:
+            return {}  # the guess fails: find_fixed_point reports why
+        h1 = fixes.evaluate(ret.state, p0)[0]
+        keep = np.abs(h1 - h0) <= rtol * np.maximum(1.0, np.abs(h0))
+        if keep.any():  # near a fixed point any h is kept: the gradient must be too,
+            # grad h(P(z))^T A = grad h(z)^T (the chain rule of h(P(z)) = h(z))
+            A = pmap.jacobian(z0, p0).A
+            E = np.eye(pmap.system.nx)[:, list(pmap.reduction.kept)]
+            G0 = fixes.evaluate(x0, p0)[1] @ E
+            G1 = fixes.evaluate(ret.state, p0)[1] @ E
+            normA = max(1.0, float(np.linalg.norm(A)))
+            keep &= np.linalg.norm(G1 @ A - G0, axis=1) <= 1e-6 * normA * np.maximum(
+                np.linalg.norm(G0, axis=1), 1e-300
+            )
+        return {n: float(v) for n, v, k in zip(names, h0, keep, strict=True) if k}
+    return {n: float(v) for n, v in zip(names, h0, strict=True)}
 
 
 def initial_z(pmap: PoincareMap, guess) -> np.ndarray:

@@ -16,7 +16,14 @@ step and lost at heel strike.
 
 Nominal (passive "long period") gait of the chapter: ``theta = 0.1534 rad``,
 ``thetad = -0.1561 rad/s`` at the start of a step, ``phi = 0.3068 rad``, step time
-3.853 s; ``(T_lc, phi_lc)`` default to that nominal step time and heel-strike angle.
+3.853 s. ``(T_lc, phi_lc)`` default to the nominal gait *as computed* from the model:
+``phi_lc = 0.3068 = 2 x 0.1534`` and ``T_lc =`` :data:`NOMINAL_STEP_TIME` ``= 3.8550425 s``,
+the step time of the fixed point that starts at ``theta = phi_lc / 2`` (it does not depend
+on ``phid``: with ``phi(T_lc) = phi_lc`` heel strike happens at ``T_lc`` for every swing
+speed, so retraction leaves the nominal gait unchanged, as the chapter uses it). The
+chapter's rounded 3.853 s would put heel strike 2 ms off the line's reference point and
+move the gait with ``phid``. The difference 3.8550 - 3.853 is within the rounding of the
+printed ``theta = 0.1534`` (``dT/dtheta0 = 232 s/rad``, so +-5e-5 rad is +-0.012 s).
 """
 
 from __future__ import annotations
@@ -51,6 +58,9 @@ REFERENCE = {
         "tolerance": 5e-3,
     },
 }
+#: Step time of the computed nominal gait (module docstring; re-derived by
+#: :func:`eigengait.papers.book.compass_gait.nominal_gait` and checked in the tests).
+NOMINAL_STEP_TIME = 3.855042519228
 OPTIONS: dict = {}
 DRAWING = [["stance_foot", "hip", "swing_foot"]]
 SCENARIOS = {
@@ -76,7 +86,9 @@ def build() -> HybridSystem:
     phid = b.parameter(
         "phid", 0.0, unit="rad/s", doc="swing-leg angular velocity (negative: retraction)"
     )
-    T_lc = b.parameter("T_lc", 3.853, unit="s", doc="time of the line's reference point")
+    T_lc = b.parameter(
+        "T_lc", NOMINAL_STEP_TIME, unit="s", doc="time of the line's reference point"
+    )
     phi_lc = b.parameter("phi_lc", 0.3068, unit="rad", doc="swing angle at T_lc")
     phi = phi_lc + phid * (tau - T_lc)
     b.mode("step", flow=[thetad, ca.sin(theta - gamma), 1])

@@ -1,27 +1,13 @@
-"""Reproductions of the OCP layer (issue 7) for ``eigengait demo``.
+"""Reproductions of the multiple-shooting chapter of the book (Diehl, Bock, Diedam,
+Wieber, "Fast Direct Multiple Shooting Algorithms for Optimal Robot Control", Fast Motions
+2006; ``seeds/book/multiple-shooting-diehl-bock-diedam-wieber.txt``; spec M1).
 
-* ``ocp_tutorial``: spec M1's tutorial problem, single vs multiple shooting iterations;
-* ``ocp_periodic_slip``: the energy-optimal periodic gait of the actuated SLIP, replayed
-  event-exactly, with its Floquet multipliers (a regression of docs/ocp.md);
-* ``oja_jumping``: Stratmann et al. (2017) Fig. 1: the optimal constant-weight jumping
-  reference on the rigid-ground ``jumping_leg`` (``jumps`` jumps; the paper's 8 at full
-  size, 2 at demo size);
-* ``oja_alpha``: Fig. 2: the fixed-``alpha`` sweep and the time-varying ``alpha(t)``.
-
-Tolerances are ours (the paper's CAD inertias are unknown, the model assumptions of
-:mod:`eigengait.ocp.jumping` apply); each row says so.
-
-Demo reproductions of the real-time NMPC and the stability optimisation (issue 7, spec
-M1 and M3; see :mod:`eigengait.papers.registry`).
-
-* ``nmpc_rti``: the spec M1 tutorial system in closed loop under the real-time iteration
-  against the IPOPT-converged NMPC, and the cart-pendulum stabilised with a model
-  mismatch;
-* ``compass_stability``: the spectral radius of the compass gait minimised over the
-  retraction speed, with the robustness check by perturbed runs.
-
-The book prints no closed-loop numbers for these: the rows state its qualitative claims
-and check them against the tolerances documented in ``docs/ocp-realtime.md``.
+* ``ocp_tutorial``: the tutorial example of Sect. 2 as printed (bound ``1 - x(t) >= 0``
+  included): single shooting from ``u = 0`` and multiple shooting initialised by forward
+  simulation, both with the full-step Gauss-Newton SQP, iterate by iterate (Figs. 5, 7);
+* ``nmpc_rti``: the real-time iteration scheme of Sect. 4 on the tutorial ODE in closed
+  loop against the converged NMPC, and the cart-pendulum. The chapter prints no
+  closed-loop numbers: those rows are its statements or our regressions.
 """
 
 from __future__ import annotations
@@ -33,49 +19,115 @@ from matplotlib.figure import Figure
 
 from eigengait.papers.ledger import Figures, Rows, row
 
-M1 = "Diehl, Bock, Diedam, Wieber, Fast Motions 2006 (spec M1)"
+CHAPTER = "Diehl, Bock, Diedam, Wieber, Fast Motions 2006 (seeds/book/multiple-shooting-...)"
+SS_CLAIM = (
+    "The behaviour of single shooting (with full step SQP and Gauss-Newton Hessian) applied "
+    "to the tutorial example is illustrated in Fig. 5. The initialization - at the zero "
+    "control trajectory, u(t) = 0 - and the first iteration are shown. Note that the state "
+    "path and terminal constraints are not yet satisfied in the first iteration, due to "
+    "their strong nonlinearity. The solution (up to an accuracy of 10^-5) is obtained after "
+    "seven iterations."
+)
+MS_CLAIM = (
+    "The result of the first iteration is shown in the bottom row, and it can be seen that "
+    "it is already much closer to the solution than single shooting, cf. Fig. 5. The "
+    "solution, cf. Fig. 3, is obtained after two more iterations. It is interesting to note "
+    "that the terminal constraint is already satisfied in the first iteration, due to its "
+    "linearity."
+)
 
 
 def ocp_tutorial(out: Path) -> tuple[Rows, Figures]:
+    """The printed tutorial problem (:mod:`eigengait.ocp.tutorial`), iterate by iterate."""
     from eigengait.ocp.plots import plot_solution
-    from eigengait.ocp.tutorial import compare_shooting, solve_tutorial
+    from eigengait.ocp.tutorial import X_MAX, iterate_distances, solve_tutorial
 
-    res = compare_shooting()
-    ms, ss = res["multiple_shooting/gauss-newton"], res["single_shooting/gauss-newton/no bound"]
+    ss = iterate_distances("single_shooting")
+    ms = iterate_distances("multiple_shooting")
+    free = iterate_distances("single_shooting", x_max=np.inf)
+    fmt = lambda d: ", ".join(f"{v:.1e}" for v in d)  # noqa: E731
+    nan = float("nan")
     rows = [
         row(
-            "multiple shooting, Gauss-Newton SQP iterations",
-            ms["iterations"],
-            3,
-            tolerance=1,
-            source=f"{M1}: 1 + 2 iterations",
-            note="full steps, tol 1e-5; tolerance ours",
-        ),
-        row(
-            "single shooting (u = 0), Gauss-Newton SQP iterations",
-            ss["iterations"],
+            "tutorial: single shooting from u = 0, full-step Gauss-Newton SQP, iterations to 1e-5",
+            ss["iterations"] if ss["iterations"] is not None else nan,
             7,
-            tolerance=2,
-            source=M1,
-            note="without the state bound: with it the first QP "
-            "is infeasible (reported as failure)",
+            kind="published-number",
+            claim=SS_CLAIM,
+            place="Sect. 2.2, Fig. 5",
+            source=CHAPTER,
+            note=f"printed problem (x <= {X_MAX:g}); distance to the solution per iterate: "
+            f"{fmt(ss['distances'])} (solver: {ss['status']})",
+            cause=f"with the printed bound our full-step Gauss-Newton SQP (CasADi sqpmethod, "
+            f"QP qrqp) stalls after the first iterate (x up to {ss['max_x'][0]:.1f}, then "
+            f"{ss['status']}); without the bound it takes {free['iterations']} iterations "
+            f"({fmt(free['distances'])}); the chapter's QP solver and adaptive integrator "
+            "are not ours",
         ),
         row(
-            "multiple shooting needs fewer iterations",
-            ms["iterations"],
-            "MS fewer than SS (Gauss-Newton and IPOPT)",
+            "tutorial: single shooting, state path constraint violated after the first iteration",
+            ss["max_x"][0] if ss["max_x"] else nan,
+            "the state path and terminal constraints are not yet satisfied in the first iteration",
+            kind="published-statement",
+            claim=SS_CLAIM,
+            place="Sect. 2.2, Fig. 5",
             compare="check",
-            ok=ms["iterations"] < ss["iterations"]
-            and res["multiple_shooting/ipopt"]["iterations"]
-            < res["single_shooting/ipopt"]["iterations"],
-            source=M1,
+            ok=bool(ss["max_x"]) and ss["max_x"][0] > X_MAX and abs(ss["terminal"][0]) > 1e-6,
+            source=CHAPTER,
+            note=f"largest x of iterate 1 (bound {X_MAX:g}); x(3) = {ss['terminal'][0]:.3g}"
+            if ss["terminal"]
+            else "",
+            cause="the first single-shooting iterate satisfies the bounds",
         ),
         row(
-            "optimal cost",
-            ms["cost"],
-            0.0061893,
+            "tutorial: multiple shooting initialised by simulation, iterations to converge",
+            ms["iterations"] if ms["iterations"] is not None else nan,
+            3,
+            kind="published-number",
+            claim=MS_CLAIM,
+            place="Sect. 2.4, Fig. 7 (the first iteration and two more)",
+            source=CHAPTER,
+            note=f"distance to the solution per iterate: {fmt(ms['distances'])}",
+            cause="our Gauss-Newton iterates contract linearly (the residual x, u is not "
+            "zero at the solution): iterate 3 is "
+            f"{ms['distances'][2]:.1e} from the solution, within 1e-5 only at iterate "
+            f"{ms['iterations']}; the chapter's accuracy for this count is not printed",
+        ),
+        row(
+            "tutorial: multiple shooting closer after the first iteration than single shooting",
+            ms["distances"][0],
+            "it is already much closer to the solution than single shooting",
+            kind="published-statement",
+            claim=MS_CLAIM,
+            place="Sect. 2.4, Figs. 5 and 7",
+            compare="check",
+            ok=ms["distances"][0] < 0.1 * ss["distances"][0],
+            source=CHAPTER,
+            note=f"max-norm distance of iterate 1: multiple {ms['distances'][0]:.2g}, single "
+            f"{ss['distances'][0]:.2g}",
+            cause="multiple shooting's first iterate is not much closer",
+        ),
+        row(
+            "tutorial: multiple shooting, terminal constraint met in the first iteration",
+            abs(ms["terminal"][0]),
+            "the terminal constraint is already satisfied in the first iteration",
+            kind="published-statement",
+            claim=MS_CLAIM,
+            place="Sect. 2.4, Fig. 7",
+            compare="check",
+            ok=abs(ms["terminal"][0]) < 1e-9,
+            source=CHAPTER,
+            note="|x(3)| of iterate 1",
+            cause="the terminal constraint is violated after the first iteration",
+        ),
+        row(
+            "tutorial: optimal cost (N = 30, RK4, printed bound)",
+            ms["reference_cost"],
+            kind="regression",
+            target=0.0061893,
             tolerance=1e-6,
-            source="docs/ocp.md (regression, N = 30, RK4)",
+            source="docs/ocp.md (regression: the chapter prints no cost)",
+            cause="the optimal cost moved",
         ),
     ]
     fig = plot_solution(solve_tutorial("multiple_shooting"), str(out / "ocp_tutorial.png"))
@@ -83,6 +135,15 @@ def ocp_tutorial(out: Path) -> tuple[Rows, Figures]:
 
 
 M1_SOURCE = "Diehl, Bock, Diedam, Wieber, Fast Motions 2006 (spec M1)"
+RTI_CLAIM = (
+    "Within the studies, the approximation errors of the real-time iteration scheme "
+    "compared to exact NMPC are often negligible."
+)
+ONE_ITERATION_CLAIM = (
+    "The scheme uses an initial value embedding for the transition from one optimization "
+    "problem to the next, and performs exactly one SQP-type iteration per optimization "
+    "problem to allow short sampling times."
+)
 
 
 def nmpc_rti(out: Path, samples: int = 40) -> tuple[Rows, Figures]:
@@ -106,34 +167,50 @@ def nmpc_rti(out: Path, samples: int = 40) -> tuple[Rows, Figures]:
         row(
             "nmpc.tutorial |x_RTI - x_converged| max",
             dx,
-            2e-3,
+            RTI_CLAIM,
+            kind="published-statement",
+            claim=RTI_CLAIM,
+            place="Sect. 4.1",
+            target=2e-3,
             compare="at_most",
-            source=M1_SOURCE,
-            note="RTI close to the converged NMPC (tolerance of docs/ocp-realtime.md)",
+            source=f"{CHAPTER}; bound 2e-3 of docs/ocp-realtime.md (ours)",
+            note="RTI close to the converged NMPC on the tutorial ODE, plant growth 10 % "
+            "faster than the model",
+            cause="the RTI trajectory departs from the converged NMPC by more than 2e-3",
         ),
         row(
             "nmpc.tutorial QP solves per sample",
             qp_per_sample,
-            1.0,
-            tolerance=0.0,
-            source=M1_SOURCE,
+            ONE_ITERATION_CLAIM,
+            kind="published-statement",
+            claim=ONE_ITERATION_CLAIM,
+            place="Sect. 5 (and Sect. 4.1)",
+            compare="check",
+            ok=qp_per_sample == 1.0,
+            source=CHAPTER,
             note=f"one SQP iteration per sample; IPOPT needed {ipopt_iter:.1f} on average",
+            cause="the RTI loop did not do exactly one QP per sample",
         ),
         row(
             "nmpc.tutorial |x| after the run",
             float(abs(rti.x[-1, 0])),
-            0.05,
+            kind="regression",
+            target=0.05,
             compare="at_most",
-            source=M1_SOURCE,
+            source="docs/ocp-realtime.md (regression: the chapter prints no closed loop)",
             note=f"from x = 0.5, {samples} samples of 0.1 s, plant c = 1.1",
+            cause="the closed loop no longer regulates x to 0",
         ),
         row(
             "nmpc.cart_pendulum |theta| after 4 s",
             float(abs(pend.state("theta")[-1])),
-            0.02,
+            kind="regression",
+            target=0.02,
             compare="at_most",
-            source=M1_SOURCE,
+            source="docs/ocp-realtime.md (regression: the cart-pendulum is our example, not "
+            "the chapter's)",
             note="zoo cart_pendulum, pole 20 % heavier than the model, |F| <= 10 N",
+            cause="the cart-pendulum is not stabilised",
         ),
     ]
     fig = Figure(figsize=(9, 6))

@@ -18,6 +18,14 @@ from eigengait.papers.ledger import (
     row,
 )
 
+SLIP_CLAIM = (
+    "The chapter discusses which (k, alpha0) give self-stable running at a given speed and "
+    "the speed ranges of stable walking and running."
+)
+SLIP_PLACE = "chapter (withheld), spring-mass running; spec summary B1"
+SLIP_SPEC = f"{SLIP_SOURCE}: the chapter is withheld; the spec summary B1 is quoted"
+REGRESSION = f"{DOCS_ORBITS}; the spec summary of the withheld chapter prints no number"
+
 
 def _slip_map():
     from eigengait.orbits import PoincareMap
@@ -64,10 +72,14 @@ def slip_family(out: Path, *, forward_steps: int = 40) -> tuple[Rows, Figures]:
             row(
                 "slip.stable_band_alpha0 (fold to flip)",
                 f"{band[0]:.2f}-{band[1]:.2f} deg",
-                "self-stable running in a narrow band of alpha0",
+                "self-stable running for some (k, alpha0) at a given speed",
+                kind="published-statement",
+                claim=SLIP_CLAIM,
+                place=SLIP_PLACE,
                 compare="check",
                 ok=band[0] < band[1] and inside,
-                source=SLIP_SOURCE,
+                source=SLIP_SPEC,
+                cause="no band of stable gaits between the fold and the flip",
                 note=f"{int(fam.stable.sum())} of {fam.values.size} family points stable, "
                 "all inside the band",
             )
@@ -77,10 +89,14 @@ def slip_family(out: Path, *, forward_steps: int = 40) -> tuple[Rows, Figures]:
             row(
                 "slip.stable_band_alpha0 (fold to flip)",
                 f"folds {folds}, flips {flips}, {stable_alpha.size} stable points",
-                "self-stable running in a narrow band of alpha0",
+                "self-stable running for some (k, alpha0) at a given speed",
+                kind="published-statement",
+                claim=SLIP_CLAIM,
+                place=SLIP_PLACE,
                 compare="check",
                 ok=False,
-                source=SLIP_SOURCE,
+                source=SLIP_SPEC,
+                cause="the family has no fold and flip bounding a stable band",
             )
         )
     for kind, found, ref in (("fold", folds, 66.31), ("flip", flips, 68.82)):
@@ -88,10 +104,12 @@ def slip_family(out: Path, *, forward_steps: int = 40) -> tuple[Rows, Figures]:
             row(
                 f"slip.{kind}_alpha0",
                 found[0] if len(found) == 1 else float("nan"),
-                ref,
+                kind="regression",
+                target=ref,
                 tolerance=0.05,
                 unit="deg",
-                source=DOCS_ORBITS,
+                source=REGRESSION,
+                cause=f"the {kind} moved from our earlier {ref} deg",
                 note=f"{len(found)} {kind}(s) detected",
             )
         )
@@ -99,10 +117,12 @@ def slip_family(out: Path, *, forward_steps: int = 40) -> tuple[Rows, Figures]:
         row(
             "slip.family_end_alpha0 (flight phase vanishes)",
             float(deg(up.values[-1])),
-            70.84,
+            kind="regression",
+            target=70.84,
             tolerance=0.05,
             unit="deg",
-            source=DOCS_ORBITS,
+            source=REGRESSION,
+            cause="the end of the family moved",
             note=f"continuation status {up.status}",
         )
     )
@@ -124,10 +144,12 @@ def slip_family(out: Path, *, forward_steps: int = 40) -> tuple[Rows, Figures]:
                 f"slip.alpha0_{a:g}deg: non-trivial multiplier"
                 + ("" if real else " (spectral radius)"),
                 value,
-                "Floquet verdict = forward simulation",
+                kind="regression",
                 compare="check",
                 ok=bool(sm.found[i, 0]) and bool(sm.stable[i, 0] == sm.attracts[i, 0]),
-                source=f"issue acceptance 2 ({forward_steps} strides from a perturbed start)",
+                source=f"self-consistency: Floquet verdict = {forward_steps} strides of forward "
+                "simulation from a perturbed start (no published number)",
+                cause="the Floquet verdict and the forward simulation disagree",
                 note=f"{verdict}; forward: {follow}; apex ({y:.5f} m, {vx:.5f} m/s)",
             )
         )
@@ -177,27 +199,38 @@ def slip_stability_map(
         row(
             "slip_map.floquet_vs_forward_agreement",
             float(agree.mean()) if agree.size else float("nan"),
-            1.0,
+            kind="regression",
+            target=1.0,
             tolerance=0.0,
-            source=f"issue acceptance 2 ({forward_steps} strides per fixed point)",
+            source=f"self-consistency: Floquet verdict = {forward_steps} strides of forward "
+            "simulation per fixed point (no published number)",
+            cause="some Floquet verdicts disagree with the forward simulation",
             note=f"{int(found.sum())} of {found.size} grid points with a gait "
             f"(study on {res.executor} x{res.workers}, {res.wall_time:.1f} s)",
         ),
         row(
             "slip_map.stable_grid_points",
             int(stable.sum()),
-            1,
-            compare="at_least",
-            source=f"{SLIP_SOURCE}: a region of self-stable running",
+            "self-stable running for some (k, alpha0) at a given speed",
+            kind="published-statement",
+            claim=SLIP_CLAIM,
+            place=SLIP_PLACE,
+            compare="check",
+            ok=int(stable.sum()) >= 1,
+            source=SLIP_SPEC,
+            cause="no stable gait on the grid",
             note=f"{n} x {n} grid",
         ),
         row(
             "slip_map.stable_band_slope d(alpha0)/dk",
             slope,
-            0.0,
+            kind="regression",
+            target=0.0,
             compare="at_least",
             unit="deg per kN/m",
-            source=f"{SLIP_SOURCE}: a stiffer leg needs a steeper angle of attack",
+            source="regression: a stiffer leg needs a steeper angle of attack in our map (the "
+            "spec summary of the withheld chapter does not state the trend)",
+            cause="the stable band no longer steepens with k",
             note=f"linear fit of the band centre over {len(cols)} stiffnesses",
         ),
     ]

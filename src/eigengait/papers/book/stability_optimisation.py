@@ -43,24 +43,32 @@ def ocp_periodic_slip(out: Path) -> tuple[Rows, Figures]:
         row(
             "replay returns to the initial apex state",
             res.periodicity_error,
-            1e-6,
+            kind="regression",
+            target=1e-6,
             compare="at_most",
-            source="issue 7 acceptance 4",
+            source="self-consistency (issue 7 acceptance 4): the event-exact replay of the "
+            "OCP solution closes the period",
+            cause="the replay does not return to the initial apex state",
         ),
         row(
             "spectral radius of the apex map",
             floq.spectral_radius,
-            1.0974,
+            kind="regression",
+            target=1.0974,
             tolerance=1e-3,
-            source="docs/ocp.md (regression)",
+            source="docs/ocp.md (regression: an actuated, damped SLIP of ours; no published "
+            "number)",
+            cause="the spectral radius moved",
         ),
         row(
             "optimal cost int F^2 dt",
             sol.cost,
-            3.0354e4,
+            kind="regression",
+            target=3.0354e4,
             tolerance=30.0,
             unit="N^2 s",
             source="docs/ocp.md (regression)",
+            cause="the optimal cost moved",
         ),
     ]
     fig = plot_solution(sol, str(out / "ocp_periodic_slip.png"), states=("y", "vx", "vy"))
@@ -96,35 +104,47 @@ def compass_stability(out: Path, samples: int = 16) -> tuple[Rows, Figures]:
         row(
             "stability.compass rho before (phid = 0)",
             best.initial.spectral_radius,
-            0.9088,
+            kind="regression",
+            target=0.9088,
             tolerance=1e-4,
-            source=COMPASS_SOURCE + "; regression value of tests/test_orbits_floquet.py",
+            source=COMPASS_SOURCE + "; regression value of tests/test_orbits_floquet.py (the "
+            "spec summary prints no multipliers)",
+            cause="the passive gait's multiplier moved",
         ),
         row(
             "stability.compass rho after",
             best.optimum.spectral_radius,
-            best.initial.spectral_radius,
-            compare="at_most",
-            source=M3_SOURCE,
+            kind="regression",
+            target=0.4467,
+            tolerance=1e-3,
+            source=f"{M3_SOURCE} (method); regression: the kink where the two multipliers "
+            "have equal modulus (tests/test_ocp_stability.py), no published value; 0.4470 "
+            "before T_lc became the computed step time",
+            cause="the optimum moved",
             note=f"phid = {best.values['phid']:.4f} rad/s, {best.evaluations} fixed-point "
             f"searches; multipliers {mu[0].real:+.4f}, {mu[1].real:+.4f}",
         ),
         row(
             "stability.compass converged perturbed runs (2 %, 30 steps)",
             f"{runs[0].convergence_fraction:.2f} before, {runs[1].convergence_fraction:.2f} after",
-            "the optimised gait recovers faster",
+            kind="regression",
             compare="check",
             ok=runs[1].convergence_fraction > runs[0].convergence_fraction
             and runs[1].fall_fraction <= runs[0].fall_fraction,
-            source=M3_SOURCE,
+            source=f"{M3_SOURCE}: the robustness check by perturbed runs (method); "
+            "regression: the optimised gait recovers faster (not printed for this gait)",
+            cause="the optimised gait does not recover faster",
             note=f"falls {runs[0].fall_fraction:.2f} / {runs[1].fall_fraction:.2f}",
         ),
         row(
             "stability.compass 1e-2-pseudospectral radius after",
             pseudospectral_radius(best.optimum.fixed_point.jacobian, 1e-2),
-            best.optimum.spectral_radius + 1e-2,
+            kind="regression",
+            target=best.optimum.spectral_radius + 1e-2,
             compare="at_least",
-            source=M3_SOURCE,
+            source=f"{M3_SOURCE}: pseudospectra of C (method); the bound rho_eps >= rho + eps "
+            "holds for every matrix (a self-check, no published value)",
+            cause="the pseudospectral radius is below rho + eps",
             note="at least rho + eps; a non-normal Jacobian exceeds it",
         ),
     ]
