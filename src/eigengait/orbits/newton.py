@@ -23,9 +23,9 @@ grad h^T`` to 1e-6: the energy of SLIP or LLS; not the compass gait, which loses
 heel strike) are held at the guess's value, unless ``fix`` conditions are given (they
 choose the member themselves), and the result says so (``FixedPoint.held``, its
 message); ``hold=()`` releases them, ``hold=("energy",)`` holds the named ones whether
-conserved or not. The directions that stay neutral after that (a symmetry: the LLS heading) are counted in
-``FixedPoint.neutral`` (singular values of the Newton matrix below ``neutral_tol``); the
-least-squares step does not move along them.
+conserved or not. The directions that stay neutral after that (a symmetry: the LLS
+heading) are counted in ``FixedPoint.neutral`` (singular values of the Newton matrix
+below ``neutral_tol``); the least-squares step does not move along them.
 """
 
 from __future__ import annotations
