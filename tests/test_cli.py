@@ -435,6 +435,11 @@ EXPECTED_DIFFERS = {
         "tutorial: single shooting from u = 0, full-step Gauss-Newton SQP, iterations to 1e-5",
         "tutorial: multiple shooting initialised by simulation, iterations to converge",
     },
+    "schmitt_c_sweep": {
+        "schmitt.point mass: c below which the gait is stable",
+        "schmitt.point mass: c of fastest convergence (lambda = 0)",
+        "schmitt.point mass family (beta = 1.2): share of stable gaits at c = 0.1",
+    },
 }
 
 

@@ -31,6 +31,8 @@ failing reproduction is recorded with its error and the demo goes on.
 * ``compass_stability``: the compass gait's spectral radius minimised (spec M3);
 * ``ocp_tutorial``: single vs multiple shooting on the tutorial problem (spec M1);
 * ``ocp_periodic_slip``: an energy-optimal periodic gait, replayed, with its multipliers;
+* ``schmitt_c_sweep``: Schmitt's touchdown-angle law on the point-mass SLIP (the c-sweep
+  of Fig. 3c, the family of Fig. 3b, Newton's fallback at c = 0.1-0.3);
 * ``flipflop_stability``: the flip-flop robot of spec B5: periodic OCP, closure of the
   period, monodromy spectral radius before and after stability optimisation (spec M3);
 * ``oja_jumping``: the jumping-leg optimal reference of Stratmann et al. 2017, Fig. 1
@@ -48,6 +50,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from eigengait.papers.book.cockroach_feedback import schmitt_c_sweep
 from eigengait.papers.book.compass_gait import compass_gait, compass_gait_basin
 from eigengait.papers.book.flipflop import flipflop_stability
 from eigengait.papers.book.multiple_shooting import nmpc_rti, ocp_tutorial
@@ -242,6 +245,14 @@ REPRODUCTIONS: tuple[Reproduction, ...] = (
         "issue 7 (spec M3 inner problem); Seyfarth et al. (spec B1)",
         ("slip",),
         ocp_periodic_slip,
+        seed="book",
+    ),
+    Reproduction(
+        "schmitt_c_sweep",
+        "Touchdown-angle law on the point-mass SLIP: the c-sweep and the gait family",
+        "Schmitt, Fast Motions 2006 (seeds/book/cockroach-feedback-schmitt.txt)",
+        ("rigid_slip",),
+        schmitt_c_sweep,
         seed="book",
     ),
     Reproduction(

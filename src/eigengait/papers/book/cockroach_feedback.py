@@ -1,0 +1,240 @@
+"""Reproduction of Schmitt's chapter "Simple Feedback Control of Cockroach Running" (Fast
+Motions 2006; ``seeds/book/cockroach-feedback-schmitt.txt``; spec B3, M6): the
+touchdown-angle law ``beta_{n+1} = beta_n^LO + c (beta_n^TD - beta_n^LO)`` on the point-mass
+SLIP (``rigid_slip`` with ``d = 0``) with the chapter's cockroach parameters (``k = 20
+N/m``, ``l = 0.015 m``, ``m = 0.0025 kg``, ``beta = 1.2``).
+
+* ``schmitt_c_sweep``: the non-unity multiplier of one gait as ``c`` goes from 1 to 0
+  (Fig. 3c: stable for ``c < .46``, most stable at ``c = 0.23``, ``-1`` at ``c = 0``,
+  almost linear), the gait family over the touchdown speed at ``c = 1`` and ``c = 0.1``
+  (Fig. 3b: "almost all gaits are stabilized for c = 0.1"), and the fixed points at
+  ``c = 0.1-0.3`` where Newton from the nominal guess stalls, found by
+  :func:`~eigengait.orbits.robust_fixed_point` (continuation in ``c`` from ``c = 1``).
+
+ASSUMPTIONS (the chapter is silent): the gait marked ``*`` in Fig. 3a is not identified
+by its speed; we take the gait at the preferred speed 0.25 m/s. The point mass has no
+pitch: the map keeps ``thetad`` (conserved, multiplier 1) and the touchdown angle ``beta``
+(a family of gaits in ``beta`` for ``c < 1``: multiplier 1), besides energy; the
+multiplier that decides stability is the one left after removing those.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from eigengait.papers.ledger import Figures, Rows, row
+
+CHAPTER = "Schmitt, Fast Motions 2006 (seeds/book/cockroach-feedback-schmitt.txt)"
+SWEEP_CLAIM = (
+    "As c decreases from unity, the unstable gait becomes less unstable, stabilizes for "
+    "c < .46, and becomes more stable until c reaches 0.23, at which point the eigenvalue "
+    "begins to grow in magnitude as it approaches -1 at c = 0."
+)
+LINEAR_CLAIM = "we observe that an almost linear eigenvalue variation occurs with changes in c"
+FAMILY_CLAIM = (
+    "decreasing c from unity shifts the non-unity eigenvalue curve downwards, stabilizing "
+    "an increasing number of gaits until almost all gaits are stabilized for c = 0.1"
+)
+FIX = {"speed": 0.25, "beta": 1.2, "thetad": 0.0}  # no pitch: thetad is held at 0
+POINT_MASS = {"d": 0.0}
+
+
+def point_mass_map():
+    """The touchdown-to-touchdown map of the point-mass SLIP (``rigid_slip``, ``d = 0``)."""
+    from eigengait.orbits import PoincareMap
+    from eigengait.robots import rigid_slip
+
+    guess = {**rigid_slip.NOMINAL_TOUCHDOWN, "theta": 0.0, "thetad": 0.0}
+    return PoincareMap(rigid_slip.build(), "touchdown", guess=guess, params=POINT_MASS, t_max=1.0)
+
+
+#: The multipliers of the point-mass map that do not depend on the gain: 1 (energy), 1
+#: (``thetad``, no pitch torque), 1 (the family of gaits in ``beta``), and 0 for each of
+#: the three coordinates the touchdown fixes or overwrites (``y``, ``x_foot``,
+#: ``theta_lo``; the tests check the spectrum).
+STRUCTURAL = (1.0, 1.0, 1.0, 0.0, 0.0, 0.0)
+
+
+def deciding_multiplier(pmap, fp, c: float) -> float:
+    """The multiplier of ``fp`` under gain ``c`` that decides stability: the trace of the
+    map's Jacobian minus the structural multipliers (:data:`STRUCTURAL`). The trace is
+    smooth in ``c``, where picking "the non-unity eigenvalue" is ambiguous at the very
+    crossings of 1 and 0 that the chapter reports."""
+    A = pmap.jacobian(fp.z, pmap.param_vector({**POINT_MASS, "c": c})).A
+    if A.shape[0] != len(STRUCTURAL) + 1:
+        raise ValueError(f"expected a {len(STRUCTURAL) + 1}-dimensional map, got {A.shape}")
+    return float(np.trace(A) - sum(STRUCTURAL))
+
+
+def schmitt_c_sweep(out: Path, *, n_c: int = 101) -> tuple[Rows, Figures]:
+    """The chapter's c-sweep for the point mass (module docstring); ``n_c`` gains."""
+    from scipy.optimize import brentq
+
+    from eigengait.orbits import (
+        ContinuationOptions,
+        continue_gait_family,
+        find_fixed_point,
+        join_families,
+        robust_fixed_point,
+    )
+
+    pm = point_mass_map()
+    fp = find_fixed_point(pm, fix=FIX)
+    lam = lambda c: deciding_multiplier(pm, fp, c)  # noqa: E731
+    cs = np.linspace(0.0, 1.0, n_c)
+    curve = np.array([lam(c) for c in cs])
+    c_stable = float(brentq(lambda c: lam(c) - 1.0, 0.0, 1.0, xtol=1e-8))
+    c_fast = float(brentq(lam, 0.0, c_stable, xtol=1e-8))
+    fit = np.polyfit(cs, curve, 1)
+    nonlinear = float(np.abs(np.polyval(fit, cs) - curve).max() / np.ptp(curve))
+    # Newton from the nominal guess at c = 0.1-0.3, and the fallback
+    low = {}
+    for c in (0.1, 0.2, 0.3):
+        params = {**POINT_MASS, "c": c}
+        plain = find_fixed_point(pm, params=params, fix=FIX, throw=False)
+        robust = robust_fixed_point(pm, params=params, fix=FIX, anchors=[fp], throw=False)
+        low[c] = (plain, robust)
+    # the gait family over the touchdown speed at beta = 1.2 (Fig. 3b)
+    opts = ContinuationOptions(step=0.1, max_step=0.5, max_points=40)
+    fam = join_families(
+        *(
+            continue_gait_family(pm, fp, "speed", (0.2, 0.6), fix=FIX, direction=d, options=opts)
+            for d in (-1, 1)
+        )
+    )
+    fam_fp = [_as_point(fp, z) for z in fam.Z]
+    share = {
+        c: float(np.mean([abs(deciding_multiplier(pm, f, c)) < 1 for f in fam_fp]))
+        for c in (1.0, 0.5, 0.3, 0.1)
+    }
+    unstable01 = [abs(deciding_multiplier(pm, f, 0.1)) >= 1 for f in fam_fp]
+    # lambda is linear in c, lambda = (1 + lambda_1) c - 1: the chapter's 0.46 and 0.23
+    # both mean lambda_1 = 1 / 0.23 - 1 = 3.35; where is that gait on our family?
+    lam1 = np.array([deciding_multiplier(pm, f, 1.0) for f in fam_fp])
+    hit = np.flatnonzero(np.diff(np.sign(lam1 - (1 / 0.23 - 1))))
+    at = [
+        float(np.interp(0.0, (lam1[[i, i + 1]] - 1 / 0.23 + 1), fam.values[[i, i + 1]]))
+        if lam1[i] < lam1[i + 1]
+        else float(np.interp(0.0, (lam1[[i + 1, i]] - 1 / 0.23 + 1), fam.values[[i + 1, i]]))
+        for i in hit
+    ]
+    where = ", ".join(f"{v:.3f}" for v in at) or "nowhere on the family"
+    place = "Sect. 3.3, Fig. 3c"
+    rows = [
+        row(
+            "schmitt.point mass: c below which the gait is stable",
+            c_stable,
+            ".46",
+            kind="published-number",
+            claim=SWEEP_CLAIM,
+            place=place,
+            source=CHAPTER,
+            note=f"gait at 0.25 m/s, beta = 1.2; lambda(c = 1) = {lam(1.0):.3f}",
+            cause="the chapter's gait (*) is not identified by its speed; at the preferred "
+            f"speed 0.25 m/s (our assumption) lambda(1) = {lam(1.0):.2f}, so the +1 crossing "
+            "comes at a smaller c. lambda is linear in c, (1 + lambda(1)) c - 1: the "
+            "chapter's 0.46 and 0.23 both mean lambda(1) = 3.35, which our beta = 1.2 family "
+            f"has at v = {where} m/s",
+        ),
+        row(
+            "schmitt.point mass: c of fastest convergence (lambda = 0)",
+            c_fast,
+            "0.23",
+            kind="published-number",
+            claim=SWEEP_CLAIM,
+            place=place,
+            source=CHAPTER,
+            note="brentq on lambda(c) = 0",
+            cause="another gait than the chapter's (*): see the row above",
+        ),
+        row(
+            "schmitt.point mass: multiplier at c = 0",
+            lam(0.0),
+            "-1",
+            kind="published-number",
+            claim=SWEEP_CLAIM,
+            place=f"{place}; Sect. 3.2 (the protocol beta_n+1 = beta_n^LO, eq. 28)",
+            tolerance=1e-3,
+            source=CHAPTER,
+            cause="the multiplier at c = 0 is not -1",
+        ),
+        row(
+            "schmitt.point mass: lambda(c) almost linear (largest deviation from a line / range)",
+            nonlinear,
+            LINEAR_CLAIM,
+            kind="published-statement",
+            claim=LINEAR_CLAIM,
+            place=place,
+            compare="check",
+            ok=nonlinear < 0.05,
+            source=CHAPTER,
+            note=f"linear fit lambda = {fit[0]:.3f} c + {fit[1]:.3f} over {n_c} gains",
+            cause="lambda(c) is far from linear",
+        ),
+        row(
+            "schmitt.point mass family (beta = 1.2): share of stable gaits at c = 0.1",
+            share[0.1],
+            FAMILY_CLAIM,
+            kind="published-statement",
+            claim=FAMILY_CLAIM,
+            place="Sect. 3.3, Fig. 3b",
+            compare="check",
+            ok=share[0.1] >= 0.9 and share[1.0] < share[0.5] <= share[0.3] <= share[0.1],
+            source=CHAPTER,
+            note=f"{fam.values.size} gaits, touchdown speed {fam.values.min():.3f}-"
+            f"{fam.values.max():.3f} m/s; stable share "
+            + ", ".join(f"c = {c:g}: {s:.2f}" for c, s in share.items()),
+            cause="not almost all gaits are stable at c = 0.1: lambda(0.1) = 0.1 lambda(1) - "
+            "0.9 exceeds 1 where lambda(1) > 19, on our family at v = "
+            + ", ".join(f"{v:.3f}" for v in fam.values[unstable01])
+            + " m/s (the steep ends of the family); the chapter's Fig. 3b speed range is "
+            "not printed",
+        ),
+        row(
+            "schmitt.point mass: fixed points at c = 0.1-0.3 (Newton from the nominal guess fails)",
+            ", ".join(f"c = {c:g}: {r.method}" for c, (_, r) in low.items()),
+            kind="regression",
+            compare="check",
+            ok=all(
+                r.converged and np.abs(r.z - fp.z).max() < 1e-8 and not p.converged
+                for p, r in low.values()
+            ),
+            source="issue 14: Newton that finds the gaits the papers find (robust_fixed_point)",
+            note="; ".join(f"c = {c:g}: plain Newton {p.status}" for c, (p, _) in low.items()),
+            cause="the fallback did not find the (c-independent) gait, or Newton no longer "
+            "fails there",
+        ),
+    ]
+    fig = Figure(figsize=(10, 4))
+    ax = fig.subplots(1, 2)
+    ax[0].plot(cs, curve, "-", label="ours (0.25 m/s)")
+    ax[0].plot([0.46, 0.23, 0.0], [1.0, 0.0, -1.0], "ks", mfc="none", label="chapter, Fig. 3c")
+    ax[0].axhline(1, color="0.6", lw=0.8)
+    ax[0].axhline(-1, color="0.6", lw=0.8)
+    ax[0].set(xlabel="gain c", ylabel="deciding multiplier", title="point-mass SLIP, beta = 1.2")
+    ax[0].legend(fontsize=8)
+    for c in (1.0, 0.5, 0.3, 0.1):
+        mu = [deciding_multiplier(pm, f, c) for f in fam_fp]
+        ax[1].plot(fam.values, mu, label=f"c = {c:g}")
+    ax[1].axhline(1, color="0.6", lw=0.8)
+    ax[1].axhline(-1, color="0.6", lw=0.8)
+    ax[1].set(
+        xlabel="touchdown speed v [m/s]",
+        ylabel="deciding multiplier",
+        ylim=(-1.5, 3),
+        title="gait family (Fig. 3b)",
+    )
+    ax[1].legend(fontsize=8)
+    fig.tight_layout()
+    name = "schmitt-c-sweep.png"
+    fig.savefig(out / name, dpi=100)
+    return rows, [name]
+
+
+def _as_point(fp, z):
+    from dataclasses import replace
+
+    return replace(fp, z=np.asarray(z, dtype=float))

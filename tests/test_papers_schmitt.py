@@ -1,0 +1,55 @@
+"""Schmitt's touchdown-angle law on the point-mass SLIP (book chapter, spec B3/M6): the
+structure of the map's spectrum, the multiplier that decides stability as a function of
+the gain, and Newton's fallback at small gains."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from eigengait.orbits import find_fixed_point, robust_fixed_point
+from eigengait.papers.book.cockroach_feedback import (
+    FIX,
+    POINT_MASS,
+    STRUCTURAL,
+    deciding_multiplier,
+    point_mass_map,
+)
+
+
+@pytest.fixture(scope="module")
+def gait():
+    pm = point_mass_map()
+    return pm, find_fixed_point(pm, fix=FIX)
+
+
+def test_spectrum_is_structural_plus_one_multiplier(gait):
+    """Away from the crossings the eigenvalues are STRUCTURAL plus the deciding one (the
+    trace minus the structural ones), at every gain."""
+    pm, fp = gait
+    for c in (1.0, 0.6, 0.05):
+        A = pm.jacobian(fp.z, pm.param_vector({**POINT_MASS, "c": c})).A
+        lam = deciding_multiplier(pm, fp, c)
+        mu = np.sort_complex(np.linalg.eigvals(A))
+        expect = np.sort_complex(np.array([*STRUCTURAL, lam], dtype=complex))
+        np.testing.assert_allclose(mu, expect, atol=1e-5)
+
+
+def test_multiplier_is_linear_in_the_gain_and_minus_one_at_zero(gait):
+    """lambda(c) = (1 + lambda(1)) c - 1 (the chapter: 'almost linear', -1 at c = 0): at
+    0.25 m/s lambda(1) = 5.26, so stable below c = 2 / 6.26 = 0.3195 (chapter's gait:
+    0.46) and fastest at 1 / 6.26 = 0.1597 (chapter: 0.23)."""
+    pm, fp = gait
+    lam1 = deciding_multiplier(pm, fp, 1.0)
+    assert lam1 == pytest.approx(5.260, abs=1e-3)
+    for c in (0.0, 0.3, 0.7):
+        assert deciding_multiplier(pm, fp, c) == pytest.approx((1 + lam1) * c - 1, abs=1e-7)
+
+
+def test_newton_fails_at_small_gains_and_the_fallback_continues_in_c(gait):
+    pm, fp = gait
+    params = {**POINT_MASS, "c": 0.2}
+    assert not find_fixed_point(pm, params=params, fix=FIX, throw=False).converged
+    got = robust_fixed_point(pm, params=params, fix=FIX, anchors=[fp])
+    assert got.method.startswith("continuation from c = 1")
+    np.testing.assert_allclose(got.z, fp.z, atol=1e-9)  # the gait does not depend on c
