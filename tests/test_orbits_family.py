@@ -124,16 +124,17 @@ def test_rigid_slip_family_under_the_touchdown_angle_law(c, expected):
 
 
 def test_lls_family_in_the_cop_position():
-    """Spec B4: stride-map multipliers against the fore-aft COP offset b1 (the rotation
-    generator is re-evaluated at every point): a multiplier crosses +1 exactly where the
-    COP passes the centre of mass; behind it the gait is stable, ahead unstable."""
+    """Spec B4: stride-map multipliers against the fore-aft COP offset b2 (the chapter's
+    d2; the rotation generator is re-evaluated at every point): a multiplier crosses +1
+    exactly where the COP passes the centre of mass; behind it the gait is stable, ahead
+    unstable."""
     pm = PoincareMap(lls.build(), "left_touchdown", guess=lls.NOMINAL_TOUCHDOWN, t_max=1.0)
     fix = {"speed": 0.225, "theta": 0.0}
-    fp = find_fixed_point(pm, params={"b1": -0.002}, fix=fix)
+    fp = find_fixed_point(pm, params={"b2": -0.002}, fix=fix)
     fam = continue_gait_family(
         pm,
         fp,
-        "b1",
+        "b2",
         (-0.003, 0.003),
         fix=fix,
         floquet={"symmetries": [lls.rotation_generator]},

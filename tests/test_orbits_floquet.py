@@ -190,8 +190,8 @@ def test_lls_trivial_multipliers_and_cop():
     the centre of pressure behind the centre of mass stabilises, ahead destabilises."""
     pm = PoincareMap(lls.build(), "left_touchdown", guess=lls.NOMINAL_TOUCHDOWN, t_max=1.0)
     rho = {}
-    for b1 in (-0.001, 0.001):
-        fp = find_fixed_point(pm, params={"b1": b1}, fix={"speed": 0.225, "theta": 0.0})
+    for b2 in (-0.001, 0.001):  # the chapter's d2: fore-aft
+        fp = find_fixed_point(pm, params={"b2": b2}, fix={"speed": 0.225, "theta": 0.0})
         fl = floquet_multipliers(pm, fp, symmetries=[lls.rotation_generator(fp.state_dict())])
         reasons = sorted(t.reason for t in fl.trivial)
         assert reasons == [
@@ -201,7 +201,7 @@ def test_lls_trivial_multipliers_and_cop():
             "symmetry of the model",
         ]
         assert fl.nontrivial.size == 2
-        rho[b1] = fl.spectral_radius
+        rho[b2] = fl.spectral_radius
     assert rho[-0.001] < 1 < rho[0.001]
     assert rho[-0.001] == pytest.approx(0.7426, abs=1e-3)
 

@@ -70,7 +70,8 @@ def test_lls_flow_equals_hamiltons_equations_in_polar_coordinates():
     e2 = ca.vertcat(-ca.cos(th), -ca.sin(th))
     r = ca.vertcat(x - fx, y - fy)
     phi = ca.atan2(ca.dot(r, e1), -ca.dot(r, e2))
-    cop = ca.vertcat(x, y) + (b1 + c1 * phi) * e1 + (b2 + c2 * phi) * e2
+    # the chapter's eq. (1): d1 lateral (body x, away from the stance foot), d2 fore-aft
+    cop = ca.vertcat(x, y) + (b2 + c2 * phi) * e1 - (b1 + c1 * phi) * e2
     eta = ca.norm_2(cop - ca.vertcat(fx, fy))
     H = (
         pz**2 / (2 * m)
@@ -110,7 +111,7 @@ def test_lls_right_step_is_the_mirror_of_the_left_step():
     """The reflection x -> -x (theta, vx, thetad flip) maps a left step onto a right step."""
     s = lls.build()
     init = {**lls.NOMINAL_TOUCHDOWN, "thetad": 0.4}
-    p = {"b1": 0.001, "c1": -0.002}
+    p = {"b2": 0.001, "c2": -0.002}
     left = simulate(
         s, init, params=p, mode="left", until="right_touchdown", t_max=1.0, dense=False
     ).final_state

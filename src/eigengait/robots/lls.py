@@ -24,15 +24,19 @@ is ``e1 = (-sin theta, cos theta)``, its left normal ``e2 = (-cos theta, -sin th
 ``r = (x, y) - foot`` the leg sweep angle is ``phi = atan2(r.e1, -s r.e2)`` (zero when the
 centre of mass is level with the foot, negative while the foot is ahead): ``phi`` is
 ``psi - theta`` of the chapter for a left step and its mirror image for a right step. The
-COP sits at ``d1 = b1 + c1 phi`` ahead of the centre of mass and ``d2 = b2 + c2 phi``
-towards the stance side, ``cop = (x, y) + d1 e1 + s d2 e2``, and ``eta = |cop - foot|``.
+COP is the chapter's eq. (1) in its body frame {B}: ``d1 = b1 + c1 phi`` along the body
+x-axis (lateral: positive to the right of the centre of mass during a left step, away
+from the stance foot, mirrored for a right step) and ``d2 = b2 + c2 phi`` along the body
+y-axis (fore-aft: positive ahead of the centre of mass), ``cop = (x, y) + d2 e1 - s d1
+e2``, and ``eta = |cop - foot|``. (``d1 = 0`` is Schmitt and Holmes' fore-aft COP; the
+chapter's Protocol (a): stable for ``d1 > 0``, unstable for ``d1 < 0``.)
 
 A step ends when ``eta`` regains ``l0`` (``left_touchdown`` / ``right_touchdown``: the
 other leg touches down at the same instant, no flight phase). The new foot is placed at
 ``l0`` from the COP at the angle ``beta0`` from the body axis, on the new side:
 ``foot = cop + l0 (cos beta0 e1 + s sin beta0 e2)``. The COP depends on ``phi`` of the
-new foot, so ``phi`` at touchdown solves ``phi = atan2(-d1(phi) - l0 cos beta0,
-d2(phi) + l0 sin beta0)`` (parameters only), done with eight unrolled Newton iterations;
+new foot, so ``phi`` at touchdown solves ``phi = atan2(-d2(phi) - l0 cos beta0,
+l0 sin beta0 - d1(phi))`` (parameters only), done with eight unrolled Newton iterations;
 ``eta = l0`` then holds to round-off and the energy ``m |v|^2/2 + I thetad^2/2 + V`` is
 continuous and conserved.
 
@@ -48,7 +52,9 @@ Parameters (spec B4): ``m = 0.0025 kg``, ``I = 2.04e-7 kg m^2``, ``k`` in 2.25-3
 ``l0`` in 0.008-0.015 m, ``beta0`` in 0.8-1.2 rad, speed 0.2-0.25 m/s. ASSUMPTIONS:
 defaults ``k = 3 N/m``, ``l0 = 0.01 m``, ``beta0 = 1 rad`` (mid-range); ``b1 = b2 = c1 =
 c2 = 0`` (COP fixed at the centre of mass: set them to study the COP law); the
-orientation and sign conventions above (the chapter's figures are not available).
+orientation conventions above (the chapter's figures are not available; its text fixes
+d1 lateral and d2 fore-aft, and the signs by Protocol (a) and by Schmitt and Holmes'
+"d < 0 stable" for a COP behind the centre of mass).
 """
 
 from __future__ import annotations
@@ -86,7 +92,7 @@ SCENARIOS = {
     "stride": dict(
         init={**NOMINAL_TOUCHDOWN, "thetad": 0.5},
         mode="left",
-        params={"b1": 0.001, "c1": -0.002},
+        params={"b2": 0.001, "c2": -0.002},
         until="left_touchdown",
         t_max=1.0,
         min_events=2,
@@ -97,7 +103,7 @@ SCENARIOS = {
         init={**NOMINAL_TOUCHDOWN, "vx": 0.01},
         mode="left",
         t_final=0.17,
-        params={"b1": -0.0005},
+        params={"b2": -0.0005},
         min_events=3,
         conservative=True,
         **_FD,
@@ -108,13 +114,13 @@ SCENARIOS = {
 def _touchdown_phi(b1, c1, b2, c2, l0, beta0, iterations: int = 8):
     """Sweep angle of a freshly placed foot (parameters only; Newton on the implicit
     equation of the module docstring)."""
-    phi = ca.atan2(-b1 - l0 * ca.cos(beta0), b2 + l0 * ca.sin(beta0))
+    phi = ca.atan2(-b2 - l0 * ca.cos(beta0), l0 * ca.sin(beta0) - b1)
     for _ in range(iterations):
-        u = -(b1 + c1 * phi) - l0 * ca.cos(beta0)
-        w = (b2 + c2 * phi) + l0 * ca.sin(beta0)
+        u = -(b2 + c2 * phi) - l0 * ca.cos(beta0)
+        w = l0 * ca.sin(beta0) - (b1 + c1 * phi)
         res = phi - ca.atan2(u, w)
-        # d atan2(u, w)/d phi = (w du - u dw) / (u^2 + w^2), du = -c1, dw = c2
-        dres = 1 - (w * (-c1) - u * c2) / (u**2 + w**2)
+        # d atan2(u, w)/d phi = (w du - u dw) / (u^2 + w^2), du = -c2, dw = -c1
+        dres = 1 - (w * (-c2) - u * (-c1)) / (u**2 + w**2)
         phi = phi - res / dres
     return phi
 
@@ -131,10 +137,12 @@ def build() -> HybridSystem:
     k = b.parameter("k", 3.0, unit="N/m", doc="leg stiffness")
     l0 = b.parameter("l0", 0.01, unit="m", doc="leg rest length")
     beta0 = b.parameter("beta0", 1.0, unit="rad", doc="touchdown leg angle from the body axis")
-    b1 = b.parameter("b1", 0.0, unit="m", doc="COP fore-aft offset at mid-stance")
-    c1 = b.parameter("c1", 0.0, unit="m/rad", doc="COP fore-aft motion per sweep angle")
-    b2 = b.parameter("b2", 0.0, unit="m", doc="COP lateral offset (towards the stance side)")
-    c2 = b.parameter("c2", 0.0, unit="m/rad", doc="COP lateral motion per sweep angle")
+    b1 = b.parameter(
+        "b1", 0.0, unit="m", doc="COP lateral offset d1 (body x: away from the stance foot)"
+    )
+    c1 = b.parameter("c1", 0.0, unit="m/rad", doc="COP lateral motion per sweep angle")
+    b2 = b.parameter("b2", 0.0, unit="m", doc="COP fore-aft offset d2 (body y: ahead)")
+    c2 = b.parameter("c2", 0.0, unit="m/rad", doc="COP fore-aft motion per sweep angle")
     e1 = ca.vertcat(-ca.sin(th), ca.cos(th))
     e2 = ca.vertcat(-ca.cos(th), -ca.sin(th))
     G = ca.vertcat(x, y)
@@ -146,7 +154,7 @@ def build() -> HybridSystem:
     for mode, s in (("left", 1.0), ("right", -1.0)):
         r = G - foot
         phi = ca.atan2(ca.dot(r, e1), -s * ca.dot(r, e2))
-        cop = G + (b1 + c1 * phi) * e1 + s * (b2 + c2 * phi) * e2
+        cop = G + (b2 + c2 * phi) * e1 - s * (b1 + c1 * phi) * e2
         eta = ca.norm_2(cop - foot)
         V = 0.5 * k * (eta - l0) ** 2
         grad = ca.gradient(V, q)
@@ -162,7 +170,7 @@ def build() -> HybridSystem:
                 "leg_length": eta,
             },
         )
-        cop_td = G + (b1 + c1 * phi_td) * e1 + s * (b2 + c2 * phi_td) * e2
+        cop_td = G + (b2 + c2 * phi_td) * e1 - s * (b1 + c1 * phi_td) * e2
         new_foot = cop_td + l0 * (ca.cos(beta0) * e1 + s * ca.sin(beta0) * e2)
         side_exprs[mode] = (eta, new_foot, V)
     eta_l, _, V_l = side_exprs["left"]
