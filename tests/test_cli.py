@@ -435,6 +435,7 @@ EXPECTED_DIFFERS = {
         "tutorial: single shooting from u = 0, full-step Gauss-Newton SQP, iterations to 1e-5",
         "tutorial: multiple shooting initialised by simulation, iterations to converge",
     },
+    "lls_antenna_control": {"lls.antenna closed-loop eigenvalue, first pair, imaginary part"},
     "schmitt_c_sweep": {
         "schmitt.point mass: c below which the gait is stable",
         "schmitt.point mass: c of fastest convergence (lambda = 0)",

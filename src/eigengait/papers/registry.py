@@ -31,6 +31,8 @@ failing reproduction is recorded with its error and the demo goes on.
 * ``compass_stability``: the compass gait's spectral radius minimised (spec M3);
 * ``ocp_tutorial``: single vs multiple shooting on the tutorial problem (spec M1);
 * ``ocp_periodic_slip``: an energy-optimal periodic gait, replayed, with its multipliers;
+* ``lls_antenna_control``: the lateral leg spring's reduced step map and the antenna
+  controller's closed-loop eigenvalues (Lee et al., Sect. 4);
 * ``schmitt_c_sweep``: Schmitt's touchdown-angle law on the point-mass SLIP (the c-sweep
   of Fig. 3c, the family of Fig. 3b, Newton's fallback at c = 0.1-0.3);
 * ``flipflop_stability``: the flip-flop robot of spec B5: periodic OCP, closure of the
@@ -53,6 +55,7 @@ from typing import Any
 from eigengait.papers.book.cockroach_feedback import schmitt_c_sweep
 from eigengait.papers.book.compass_gait import compass_gait, compass_gait_basin
 from eigengait.papers.book.flipflop import flipflop_stability
+from eigengait.papers.book.lateral_leg_spring import lls_antenna_control
 from eigengait.papers.book.multiple_shooting import nmpc_rti, ocp_tutorial
 from eigengait.papers.book.slip_running import slip_family, slip_stability_map
 from eigengait.papers.book.stability_optimisation import compass_stability, ocp_periodic_slip
@@ -253,6 +256,14 @@ REPRODUCTIONS: tuple[Reproduction, ...] = (
         "Schmitt, Fast Motions 2006 (seeds/book/cockroach-feedback-schmitt.txt)",
         ("rigid_slip",),
         schmitt_c_sweep,
+        seed="book",
+    ),
+    Reproduction(
+        "lls_antenna_control",
+        "Lateral leg spring: reduced step map and the antenna wall-following controller",
+        "Lee, Lamperski, Schmitt, Cowan, Fast Motions 2006 (seeds/book/lateral-leg-spring-...)",
+        ("lls",),
+        lls_antenna_control,
         seed="book",
     ),
     Reproduction(

@@ -60,6 +60,7 @@ d1 lateral and d2 fore-aft, and the signs by Protocol (a) and by Schmitt and Hol
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 from eigengait.model.builder import HybridSystemBuilder
 from eigengait.model.hybrid import HybridSystem
@@ -225,3 +226,38 @@ def rotation_generator(state: dict[str, float]) -> dict[str, float]:
     :func:`eigengait.orbits.floquet_multipliers` as ``symmetries=[...]``."""
     rx, ry = state["foot_x"] - state["x"], state["foot_y"] - state["y"]
     return {"theta": 1.0, "vx": -state["vy"], "vy": state["vx"], "foot_x": -ry, "foot_y": rx}
+
+
+def touchdown_state(
+    system: HybridSystem,
+    x: float,
+    y: float,
+    theta: float,
+    speed: float,
+    heading: float,
+    thetad: float,
+    params: dict[str, float] | None = None,
+) -> dict[str, float]:
+    """The state at a left touchdown (the chapter's ``q = (v, delta, thetad, theta, x,
+    y)`` with ``delta = heading - theta``; ``heading`` the velocity direction from +y,
+    counter-clockwise): the centre of mass at ``(x, y)``, the body at ``theta`` and the new
+    left foot placed by the model's touchdown rule (``l0`` from the COP at ``beta0`` from
+    the body axis; module docstring) for the parameters ``params``."""
+    values = map(float, system.parameter_vector(params or {}))
+    p = dict(zip(system.parameter_names, values, strict=True))
+    phi = float(_touchdown_phi(p["b1"], p["c1"], p["b2"], p["c2"], p["l0"], p["beta0"]))
+    e1 = np.array([-np.sin(theta), np.cos(theta)])
+    e2 = np.array([-np.cos(theta), -np.sin(theta)])
+    d1, d2 = p["b1"] + p["c1"] * phi, p["b2"] + p["c2"] * phi
+    cop = np.array([x, y]) + d2 * e1 - d1 * e2
+    foot = cop + p["l0"] * (np.cos(p["beta0"]) * e1 + np.sin(p["beta0"]) * e2)
+    return {
+        "x": x,
+        "y": y,
+        "theta": theta,
+        "vx": -speed * np.sin(heading),
+        "vy": speed * np.cos(heading),
+        "thetad": thetad,
+        "foot_x": float(foot[0]),
+        "foot_y": float(foot[1]),
+    }
