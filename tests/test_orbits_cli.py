@@ -222,3 +222,27 @@ def test_orbit_holds_the_conserved_energy_by_default(capsys):
     )
     assert code == 0 and free["held"] == {} and free["neutral_directions"] == 1
     assert abs(free["fixed_point"]["y"] - doc["fixed_point"]["y"]) > 1e-4
+
+
+def test_orbit_lls_reduces_the_rotation_symmetry(capsys):
+    """The LLS stride map's rotation multiplier 1 is trivial (the zoo's SYMMETRIES): a COP
+    1 mm behind the centre of mass gives a stable gait, not a 'marginal' one."""
+    code, doc, _ = run_json(
+        capsys,
+        "orbit",
+        "lls",
+        "--section",
+        "left_touchdown",
+        "--fix",
+        "speed=0.225,theta=0",
+        "--set",
+        "b2=-0.001",
+        "--t-max",
+        "1",
+    )
+    assert code == 0 and doc["classification"] == "stable"
+    assert [m[0] for m in doc["multipliers"]] == [
+        pytest.approx(0.7426, abs=1e-3),
+        pytest.approx(0.0060, abs=1e-3),
+    ]
+    assert "symmetry of the model" in [t["reason"] for t in doc["trivial_multipliers"]]

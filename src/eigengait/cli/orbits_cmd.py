@@ -204,7 +204,8 @@ def _setup_map(args, *, compile: bool = False):
     elif getattr(args, "ctrl_set", None):
         raise UsageError("--ctrl-set applies only with --controller")
     else:
-        system, _, _ = build_model(args.name, parse_options(args.option))
+        system, module, _ = build_model(args.name, parse_options(args.option))
+        args.symmetries = [getattr(module, n) for n in getattr(module, "SYMMETRIES", ())]
     check_names("parameter", "--set", params, system.parameter_names)
     check_names("state", "--guess", guess, system.state_names)
     for sp in step_params or ():
@@ -242,6 +243,18 @@ def _setup_map(args, *, compile: bool = False):
     fix.update(args.held)
     FixConditions(pmap, fix)  # validates the names
     return system, pmap, fix, free
+
+
+def _symmetries(args, pmap, fp) -> list:
+    """The zoo model's symmetry generators (``SYMMETRIES``) at the fixed point, those
+    whose directions lie in the map's reduced coordinates: their multipliers 1 are
+    trivial, so a stable gait is not reported as marginal."""
+    out = []
+    for gen in getattr(args, "symmetries", ()):
+        v = gen(fp.state_dict())
+        if set(v) <= set(pmap.coordinates):
+            out.append(v)
+    return out
 
 
 def _held_line(args) -> list[str]:
@@ -338,7 +351,7 @@ def cmd_orbit(args: argparse.Namespace) -> tuple[dict, str]:
         options=_newton_options(args),
         anchor_params=[system.parameter_vector()],
     )
-    fl = floquet_multipliers(pmap, fp)
+    fl = floquet_multipliers(pmap, fp, symmetries=_symmetries(args, pmap, fp))
     payload = {
         "model": system.name,
         "section": pmap.event,

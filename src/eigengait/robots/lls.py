@@ -74,6 +74,10 @@ CITATION = (
 )
 REFERENCE: dict = {}
 OPTIONS: dict = {}
+#: Symmetries of the model (state -> right eigenvector with multiplier 1 of a stride map
+#: in the reduced coordinates), used by ``eigengait orbit`` for the reduced multipliers:
+#: the planar rotation (:func:`rotation_generator`, defined below).
+SYMMETRIES = ("rotation_generator",)
 DRAWING = [["foot", "cop"], ["tail", "mass", "nose"]]
 #: Left touchdown state of the nominal gait (speed 0.225 m/s, theta = 0 at touchdown,
 #: default parameters): a fixed point of the stride map (Newton to 1e-10).
