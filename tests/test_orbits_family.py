@@ -83,9 +83,11 @@ def test_compass_gait_family_in_retraction_speed():
     up = continue_gait_family(pm, fp, "phid", (-0.3, 0.1), direction=1, options=opts)
     down = continue_gait_family(pm, fp, "phid", (-0.3, 0.1), direction=-1, options=opts)
     ((k_up, p_up),), ((k_dn, p_dn),) = _kinds(up), _kinds(down)
-    assert k_up == "branch" and p_up == pytest.approx(0.0079, abs=2e-3)  # mu through +1
-    assert k_dn == "flip" and p_dn == pytest.approx(-0.1853, abs=2e-3)
-    assert np.ptp(up.Z[:, 0]) < 1e-4  # the same gait for every phid
+    # mu through +1 at 0.00858 and -1 at -0.18455 (brentq in papers.book.compass_gait);
+    # the family's interpolated detections are within 2e-3
+    assert k_up == "branch" and p_up == pytest.approx(0.0086, abs=2e-3)
+    assert k_dn == "flip" and p_dn == pytest.approx(-0.1846, abs=2e-3)
+    assert np.ptp(up.Z[:, 0]) < 1e-9  # the same gait for every phid
     assert up.stats["map_jacobians"] >= len(up.values)
 
 
@@ -123,16 +125,17 @@ def test_rigid_slip_family_under_the_touchdown_angle_law(c, expected):
 
 
 def test_lls_family_in_the_cop_position():
-    """Spec B4: stride-map multipliers against the fore-aft COP offset b1 (the rotation
-    generator is re-evaluated at every point): a multiplier crosses +1 exactly where the
-    COP passes the centre of mass; behind it the gait is stable, ahead unstable."""
+    """Spec B4: stride-map multipliers against the fore-aft COP offset b2 (the chapter's
+    d2; the rotation generator is re-evaluated at every point): a multiplier crosses +1
+    exactly where the COP passes the centre of mass; behind it the gait is stable, ahead
+    unstable."""
     pm = PoincareMap(lls.build(), "left_touchdown", guess=lls.NOMINAL_TOUCHDOWN, t_max=1.0)
     fix = {"speed": 0.225, "theta": 0.0}
-    fp = find_fixed_point(pm, params={"b1": -0.002}, fix=fix)
+    fp = find_fixed_point(pm, params={"b2": -0.002}, fix=fix)
     fam = continue_gait_family(
         pm,
         fp,
-        "b1",
+        "b2",
         (-0.003, 0.003),
         fix=fix,
         direction=1,

@@ -157,11 +157,14 @@ def continue_gait_family(
 ) -> GaitFamily:
     """Follow the fixed point ``start`` as ``parameter`` moves inside ``stop = (lo, hi)``.
 
-    ``parameter`` is a model parameter or a key of ``fix``; ``direction``: ``"both"`` (the
-    default) continues towards smaller and larger values from the start and joins the
-    branches (:func:`join_families`; the status and message are those of both), +1 only
-    towards larger values, -1 only towards smaller; ``floquet`` holds keyword arguments
-    of :func:`~eigengait.orbits.floquet.floquet_multipliers` (``symmetries``,
+    ``parameter`` is a model parameter or a key of ``fix``; the quantities
+    :func:`~eigengait.orbits.newton.find_fixed_point` held at the start
+    (``start.held``, e.g. a conserved energy) stay held unless ``fix`` says otherwise;
+    ``direction``: ``"both"`` (the default) continues towards smaller and larger values
+    from the start and joins the branches (:func:`join_families`; the status and message
+    are those of both), +1 only towards larger values, -1 only towards smaller;
+    ``floquet`` holds keyword arguments of
+    :func:`~eigengait.orbits.floquet.floquet_multipliers` (``symmetries``,
     ``families``); ``progress``: a bar of the points (see :mod:`eigengait.progress`).
     """
     if direction == "both":
@@ -176,7 +179,7 @@ def continue_gait_family(
         )
     opts = options or ContinuationOptions()
     lo, hi = sorted(map(float, stop))
-    fix = dict(fix or {})
+    fix = {**getattr(start, "held", {}), **dict(fix or {})}  # what Newton held at the start
     names = pmap.system.parameter_names
     for f in free:
         if f not in names:
