@@ -449,6 +449,9 @@ EXPECTED_DIFFERS = {
 }
 
 
+# reproductions whose findings are asserted row by row in their own tests
+ROW_BY_ROW = {"modal_jumping": "tests/test_control_modal_jumping_figs.py (slow)"}
+
 # reproductions that take more than about 10 s at demo size: their ledger checks run in
 # `make test-slow` (and every one runs in `make demo`)
 LONG = {
@@ -479,7 +482,9 @@ def test_demo_reproduction_rows_and_figures(tmp_path, key):
     rec = demo_reproductions.run_reproduction(tmp_path, repro, **TINY.get(key, {}))
     assert rec["error"] is None, rec["error"]
     differs = {r["quantity"] for r in rec["rows"] if r["verdict"] == "differs"}
-    assert rec["total"] >= 2 and differs == EXPECTED_DIFFERS.get(key, set()), differs
+    assert rec["total"] >= 2
+    if key not in ROW_BY_ROW:
+        assert differs == EXPECTED_DIFFERS.get(key, set()), differs
     for r in rec["rows"]:
         assert r["verdict"] in VERDICTS and r["source"], r
         assert r["ok"] == (r["verdict"] != "differs"), r
