@@ -288,7 +288,7 @@ def test_event_not_reached_exits_3(capsys, tmp_path):
         (["simulate", "slip", "--until", "apexx"], "unknown event 'apexx'"),
         (["simulate", "slip", "--t-final", "1", "--mode", "air"], "unknown mode 'air'"),
         (["simulate", "slip", "--t-final", "1", "--rtol", "2"], "rtol"),
-        (["simulate", "slip", "--t-final", "1", "--out", "x.csv"], "--out"),
+        (["simulate", "slip", "--t-final", "1", "--out", "x.txt"], "--out"),
         (["simulate", "slip", "--t-final", "1", "--animate", "x.mp4"], "--animate"),
         (["simulate", "slip", "--t-final", "1", "--init", "y"], "expected name=value"),
         (["simulate", "slip", "--t-final", "1", "--set", "k=1,k=2"], "given twice"),
