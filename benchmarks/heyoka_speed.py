@@ -402,6 +402,15 @@ def main() -> None:
          "casadi": lambda: fc.batch(X0)[0]}, R)  # fmt: skip
     err = max(np.abs(res[k][1] - res["hand"][1]).max() for k in ("heyoka", "casadi"))
     row(f"batch of {args.batch}, per stride", res, scale=1e6 / args.batch, err=err)
+    # a batch size not seen before: neither backend compiles again (CasADi maps the
+    # compiled library; heyoka's batch integrators have a fixed lane count)
+    m = args.batch // 2 + 77
+    t_new = {k: timed(f)[0] for k, f in (("heyoka", lambda: fh.batch(X0[:m])),
+                                        ("casadi", lambda: fc.batch(X0[:m])))}  # fmt: skip
+    t_old = {k: timed(f)[0] for k, f in (("heyoka", lambda: fh.batch(X0[:m])),
+                                        ("casadi", lambda: fc.batch(X0[:m])))}  # fmt: skip
+    print(f"{'':34} first call with a new batch size ({m}): " + ", ".join(
+        f"{k} {t_new[k] * 1e3:.0f} ms (again {t_old[k] * 1e3:.0f} ms)" for k in t_new))  # fmt: skip
 
     res = interleaved(
         {"hand": lambda: hand.stride_jacobian(START)[2],
