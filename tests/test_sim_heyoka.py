@@ -261,3 +261,31 @@ def test_threads_sharing_the_compiled_integrators_get_their_own_results(slip):
         threaded = list(pool.map(lambda x: fm(x).final_state, starts * 4))
     for k, xf in enumerate(threaded):
         np.testing.assert_array_equal(xf, serial[k % 8])
+
+
+@pytest.mark.parametrize(
+    ("name", "section", "guess", "t_max"),
+    [
+        ("compass_gait", "heelstrike", {"theta": 0.1534, "thetad": -0.1561}, 8.0),
+        ("rigid_slip", "touchdown", None, 1.0),
+    ],
+)
+def test_return_map_jacobians_through_impacts_match_casadi(name, section, guess, t_max):
+    # the compass gait's heel strike and the rigid SLIP's touchdown are impacts: resets
+    # with non-trivial Jacobians, so the saltation terms are exercised
+    from eigengait.robots import rigid_slip
+
+    s = robots.get(name)
+    guess = guess or rigid_slip.NOMINAL_TOUCHDOWN
+    maps = {
+        be: PoincareMap(s, section, guess=guess, t_max=t_max, options=opts)
+        for be, opts in (("heyoka", HY), ("casadi", CA))
+    }
+    assert maps["heyoka"].coordinates == maps["casadi"].coordinates
+    z = maps["casadi"].reduce(maps["casadi"].base)
+    wrt = s.parameter_names[:2]
+    jh, jc = (maps[be].jacobian(z, wrt=wrt) for be in ("heyoka", "casadi"))
+    for field in ("z", "A", "dperiod_dz", "B", "dperiod_dp"):
+        a, b = getattr(jh, field), getattr(jc, field)
+        scale = max(1.0, float(np.abs(b).max()))
+        assert np.abs(a - b).max() <= 1e-9 * scale, field
