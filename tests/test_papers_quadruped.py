@@ -37,3 +37,39 @@ def test_trotting_rows_of_the_segmented_robot_are_other_system(tmp_path):
     assert by["fig8 (reduced model): largest |pitch| after 4 strides"]["kind"] == "other-system"
     ratio = by["trot 14 J (reduced model): spring force / input on the gait"]
     assert ratio["kind"] == "other-system" and ratio["verdict"] == "reproduced"
+
+
+def test_segmented_robot_rows(tmp_path):
+    """Section VI-A: Table II gives the planning inertia M_b = diag(4.3, 4.3, 0.1)."""
+    from eigengait.papers.quadruped import segmented_robot
+
+    rows, figs = segmented_robot(tmp_path)
+    _check_classified(rows)
+    by = {r["quantity"].split(" [")[0]: r for r in rows}
+    mass = by["trunk mass with the hips locked, shanks neglected"]
+    assert mass["kind"] == "published-number" and mass["verdict"] == "reproduced"
+    assert mass["ours"] == pytest.approx(1.25 + 4 * (0.636 + 0.124))
+    inertia = by["trunk pitch inertia with the hips locked, shanks neglected"]
+    assert inertia["verdict"] == "reproduced" and inertia["ours"] == pytest.approx(
+        0.09995, abs=1e-5
+    )
+    assert all(r["verdict"] == "reproduced" for r in rows)
+    assert (tmp_path / figs[0]).stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_section_vi_in_mujoco(tmp_path):
+    """The segmented robot trots in MuJoCo at the paper's speeds; the pitch bound and the
+    spring-to-input ratio are findings (differs, with the cause)."""
+    from eigengait.papers.quadruped_mujoco import mujoco_trotting
+
+    rows, figs = mujoco_trotting(tmp_path)
+    _check_classified(rows)
+    by = {r["quantity"]: r for r in rows}
+    for E, v in ((10, 0.56), (14, 1.08)):
+        r = by[f"segmented robot, trot: average speed at E^d = {E} J"]
+        assert r["kind"] == "published-number" and r["verdict"] == "reproduced"
+        assert r["ours"] == pytest.approx(v, abs=0.03)
+    pitch = by["segmented robot, trot: largest |pitch| after the initial transient"]
+    assert pitch["verdict"] == "differs" and "within the bound at 10 J" in pitch["cause"]
+    assert len(figs) == 5

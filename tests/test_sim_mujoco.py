@@ -179,8 +179,8 @@ def test_cli_export_writes_mjcf_and_names_bad_input(tmp_path, capsys):
 
 def test_segmented_quadruped_exports_and_stands_in_mujoco():
     """Section VI's robot (Table II): 11 coordinates, four 1 cm feet, polynomial joint
-    springs through the passive callback; dropped from 0.25 m it lands symmetric, without
-    pitching, and pushes on all four feet."""
+    springs through the passive callback; dropped from 0.25 m it lands, pitching by less
+    than 1 mrad (hind and front knees bend opposite ways), and pushes on all four feet."""
     from eigengait.robots import segmented_quadruped as sq
 
     system = robots.get("segmented_quadruped")
@@ -189,5 +189,5 @@ def test_segmented_quadruped_exports_and_stands_in_mujoco():
     assert mj.model.nq == 11 and len(mj.foot_geoms) == 4 and mj.force is not None
     assert mj.model.body_mass[1] == pytest.approx(1.25 + 4 * 0.636)  # shoulders on the trunk
     run = run_mujoco(mj, system.state_vector(sq.SCENARIOS["drop"]["init"]), 0.15, record_every=100)
-    assert run.x[-1, 1] < 0.2 and np.abs(run.x[:, 2]).max() < 1e-9
+    assert run.x[-1, 1] < 0.2 and np.abs(run.x[:, 2]).max() < 1e-3
     assert run.F_n[-1].min() > 1.0

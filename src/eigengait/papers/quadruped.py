@@ -481,10 +481,7 @@ def segmented_robot(out: Path) -> tuple[Rows, Figures]:
         "We approximate the inertia matrix of the trunk by locking the hips and neglecting "
         "the shank masses, resulting in M_b \u2248 diag(4.3, 4.3, 0.1)"
     )
-    qk = np.linspace(-2.2, 2.2, 401)
-    fit = np.polynomial.polynomial.polyval(qk, sq.radial_fit())
-    exact = (2 * 0.12 * np.cos(qk / 2) - sq.R0) ** 2
-    fit_err = float(sq.K_R / 2 * np.abs(fit - exact).max())
+    fit = sq.pair_fit()
     contact = GroundContact(stiffness=1e6, damping=10.0, mu=1.0, radius=0.005)
     mj = export_mujoco(system, contact=contact, timestep=1e-4, integrator="implicitfast")
     x0 = system.state_vector(sq.SCENARIOS["drop"]["init"])
@@ -514,15 +511,17 @@ def segmented_robot(out: Path) -> tuple[Rows, Figures]:
             note="about the trunk centre; thighs hanging, centres of mass at mid-link (assumed)",
         ),
         row(
-            f"radial spring: largest error of the degree-{sq.DEGREE} polynomial [J]",
-            fit_err,
+            f"pair potential: largest error of the degree-{fit.degree} polynomial [J]",
+            fit.check_max,
             kind="regression",
             claim="these relationships can be well approximated with 5th to 7th degree polynomials",
             place="section VI-A",
-            target=2.015e-3,
-            tolerance=1e-5,
+            target=0.0892,
+            tolerance=0.001,
             unit="J",
-            source="least squares over |q_k| <= 2.2 rad (paper silent on the range)",
+            source="least squares on 3000 stance configurations, checked on 750 others "
+            "(paper silent on the range)",
+            note=f"RMS on the fit samples {fit.fit_rms:.3g} J; {len(fit.coefficients)} monomials",
         ),
         row(
             "MuJoCo passive drop from z = 0.25 m: trunk height after 0.6 s [m]",
@@ -530,8 +529,8 @@ def segmented_robot(out: Path) -> tuple[Rows, Figures]:
             kind="regression",
             claim="the segmented robot stands on its polynomial joint springs in MuJoCo",
             place="section VI (Fig. 9 model), start z = 0.25 m at rest (VI-C)",
-            target=0.19,
-            tolerance=0.02,
+            target=0.215,
+            tolerance=0.002,
             unit="m",
             source="MuJoCo, dt = 1e-4 s, k_p = 1e6, k_d = 10, mu = 1, feet 1 cm",
             note=f"largest |pitch| {float(np.abs(run.x[:, 2]).max()):.1e} rad; peak foot force "

@@ -73,6 +73,7 @@ from eigengait.papers.quadruped import (
     pslip_swing_manifold,
     segmented_robot,
 )
+from eigengait.papers.quadruped_mujoco import mujoco_trotting
 
 #: The seed documents whose reproductions ``eigengait reproduce SEED`` runs.
 SEEDS = ("eigenmodes", "modal-matching", "oja", "quadruped", "book")
@@ -195,6 +196,14 @@ REPRODUCTIONS: tuple[Reproduction, ...] = (
         "Calzolari et al., RA-L 2023, section VI, Table II",
         ("segmented_quadruped",),
         segmented_robot,
+        seed="quadruped",
+    ),
+    Reproduction(
+        "mujoco_trotting",
+        "Section VI in MuJoCo: the segmented robot trots (10 -> 14 J) and pronks",
+        "Calzolari et al., RA-L 2023, section VI, Figs. 10-14",
+        ("segmented_quadruped",),
+        mujoco_trotting,
         seed="quadruped",
     ),
     Reproduction(

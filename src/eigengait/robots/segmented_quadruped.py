@@ -7,15 +7,23 @@ of the trunk centre, and four legs of a thigh (0.124 kg, 5e-4) and a shank (0.06
 1e-4), links of length ``l = 12 cm``. In the sagittal plane the left and right legs of a
 pair overlap. Coordinates ``(x, z, phi)`` of the trunk centre and pitch, and per leg
 ``hl, hr, fl, fr`` (hind/front, left/right) a hip angle ``q_<leg>_h`` (from the trunk's
-downward normal) and a knee angle ``q_<leg>_k`` (thigh to shank): ``nq = 11``.
+downward normal) and a shank angle ``q_<leg>_k`` (also from the trunk's downward normal,
+as in the DLR legs whose knee is driven through a belt from the hip, cf. the jumping leg of
+the Oja paper): ``nq = 11``.
 
 The springs (Section VI-A): the reduced model's potential, eq. (10), with Table I's
-``k_alpha = 10 Nm/rad``, ``k_r = 650 N/m``, ``r_0 = 21 cm``, written in the joint angles
-through each leg's polar coordinates relative to its shoulder,
-``alpha = q_h + q_k/2`` and ``r = 2 l cos(q_k/2)``, and then approximated by a polynomial
-in ``q`` "of 5th to 7th degree" as the paper says: the radial part ``(r(q_k) - r_0)^2`` by a
-least-squares polynomial of degree :data:`DEGREE` in ``q_k`` over ``|q_k| <= 2.2 rad``
-(:func:`radial_fit`; the torsional part is exactly quadratic). Viscous joint friction
+``k_alpha = 10 Nm/rad``, ``k_r = 650 N/m``, ``r_0 = 21 cm``, "written as a function of q"
+for each diagonal pair (hind leg H, front leg F) that trots together: with both feet on the
+ground the trunk pitch follows from the joints, ``phi = -atan2(w_z, w_x)`` with ``w`` the
+hind-to-front foot vector in the trunk frame, and each leg's ground-referenced polar
+coordinates are ``alpha = phi + (q_h + q_k)/2``, ``r = 2 l cos((q_h - q_k)/2)``
+(:func:`pair_potential`).
+This exact ``U_k(q_H, q_F)`` couples the joints of the two legs (as the paper says: "the
+spring force at one joint depends nonlinearly on other joint angles") and is approximated,
+as the paper does, by a least-squares polynomial of degree :data:`DEGREE` in the four joint
+angles (:func:`pair_fit`, over the leg configurations of stance: ``|alpha - phi| <= 0.7
+rad``, ``0.09 <= r <= 0.23 m``, ``|phi| < 0.3 rad``). The polynomial acts in every phase
+(a joint-space spring cannot tell stance from flight). Viscous joint friction
 0.025 N m s/rad on every joint; joint torques ``tau_<leg>_<h|k>`` are inputs.
 
 The model has one mode, ``flight`` (no contact): the ground is MuJoCo's
@@ -25,15 +33,20 @@ The model has one mode, ``flight`` (no contact): the ground is MuJoCo's
 ASSUMPTIONS (the paper is silent):
 
 * link centres of mass at mid-length, shoulder links' at the hip;
-* ``alpha`` measured from the trunk's normal (a joint-space potential cannot see the
-  ground's vertical); it equals the paper's ground-referenced angle at ``phi = 0``;
-* the hind knees bend one way and the front knees the other, as the signs of the paper's
-  ``q_fix = [+1.2, -1.4, -1.0, +1.6]`` (hind hip, hind knee, front hip, front knee) say.
+* the diagonal pairs ``(hr, fl)`` and ``(hl, fr)`` (Fig. 14) carry one pair potential each;
+* joint angles: hip and shank angles both measured from the trunk's downward normal
+  (shank angle trunk-referenced, not relative to the thigh): only then does the paper's
+  retraction ``q_fix = [+1.2, -1.4, -1.0, +1.6]`` (hind hip, hind shank, front hip, front
+  shank) fold the feet to about 6 cm below the shoulders ("to avoid contact with the
+  ground"); with thigh-relative knee angles it would leave the feet 16 cm down, in reach
+  of the ground during stance. The hind knees point one way and the front knees the other,
+  as the signs of ``q_fix`` say.
 """
 
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -62,20 +75,26 @@ REFERENCE = {
 }
 OPTIONS: dict = {}
 LEGS = ("hl", "hr", "fl", "fr")
+PAIRS = (("hr", "fl"), ("hl", "fr"))  # diagonal pairs (Fig. 14)
 DRAWING = [[f"shoulder_{g}", f"knee_{g}", f"foot_{g}"] for g in LEGS] + [
     ["shoulder_hl", "shoulder_fl"]
 ]
-DEGREE = 6  # "5th to 7th degree polynomials" (Section VI-A)
+DEGREE = 7  # "5th to 7th degree polynomials" (Section VI-A)
+R_MIN = 0.09  # shortest leg of the fit domain [m] (stance compresses the legs to about 0.1 m)
 K_ALPHA, K_R, R0 = 10.0, 650.0, 0.21  # Table I
 FRICTION = 0.025  # N m s/rad, Section VI
 #: The paper's retraction configuration (hind hip, hind knee, front hip, front knee) [rad]
 Q_FIX = (1.2, -1.4, -1.0, 1.6)
-_KNEE_SIGN = {"hl": -1.0, "hr": -1.0, "fl": 1.0, "fr": 1.0}
-_REST_KNEE = 2 * np.arccos(R0 / 0.24)
+_DELTA = np.arccos(R0 / 0.24)  # half the knee bend at the rest length r_0
+_BEND = {"hl": 1.0, "hr": 1.0, "fl": -1.0, "fr": -1.0}  # sign of q_h - q_k
 SCENARIOS = {
     # dropped from the paper's start height z = 0.25 m at rest, legs at the springs' rest
     "drop": dict(
-        init={"z": 0.25, **{f"q_{g}_k": _KNEE_SIGN[g] * _REST_KNEE for g in LEGS}},
+        init={
+            "z": 0.25,
+            **{f"q_{g}_h": _BEND[g] * _DELTA for g in LEGS},
+            **{f"q_{g}_k": -_BEND[g] * _DELTA for g in LEGS},
+        },
         params={},
         inputs={},
         mode="flight",
@@ -88,12 +107,112 @@ SCENARIOS = {
 }
 
 
+def pair_polar(qH, qF, l: float = 0.12, a: float = 0.165) -> ca.SX:
+    """Ground-referenced polar coordinates ``(alpha_h, r_h, alpha_f, r_f)`` (eq. 5) of a
+    diagonal pair with both feet on the ground, from its joint angles ``qH = (q_h, q_k)``
+    (hind) and ``qF`` (front): the trunk pitch is ``phi = -atan2(w_z, w_x)`` with ``w`` the
+    hind-to-front foot vector in the trunk frame."""
+    vH = ca.vertcat(*_foot_local(qH, l))
+    vF = ca.vertcat(*_foot_local(qF, l))
+    w = ca.vertcat(2 * a, 0) + vF - vH
+    phi = -ca.atan2(w[1], w[0])
+    return ca.vertcat(
+        *[
+            e
+            for qj in (qH, qF)
+            for e in (phi + (qj[0] + qj[1]) / 2, 2 * l * ca.cos((qj[0] - qj[1]) / 2))
+        ]
+    )
+
+
+def pair_potential(qH, qF, l: float = 0.12, a: float = 0.165):
+    """Exact reduced-model potential eq. (10) of a diagonal pair as a function of its joint
+    angles, feet on the ground (:func:`pair_polar`)."""
+    p = pair_polar(qH, qF, l, a)
+    return sum(0.5 * K_ALPHA * p[i] ** 2 + 0.5 * K_R * (p[i + 1] - R0) ** 2 for i in (0, 2))
+
+
+def leg_joints(alpha: float, r: float, leg: str, l: float = 0.12) -> np.ndarray:
+    """``(q_h, q_k)`` that put the foot of ``leg`` at polar ``(alpha, r)`` in the trunk
+    frame (inverse kinematics; the knee bent as in the ASSUMPTIONS)."""
+    delta = float(np.arccos(np.clip(r / (2 * l), -1.0, 1.0)))
+    return np.array([alpha + _BEND[leg] * delta, alpha - _BEND[leg] * delta])
+
+
+def _foot_local(qj, l):
+    """Foot relative to the shoulder in the trunk frame (``q_h = 0``: thigh straight down);
+    SX or numpy."""
+    lib = ca if isinstance(qj, ca.SX) or isinstance(qj[0], ca.SX) else np
+    beta = (qj[0] + qj[1]) / 2
+    r = 2 * l * lib.cos((qj[0] - qj[1]) / 2)
+    return r * lib.sin(beta), -r * lib.cos(beta)
+
+
+@dataclass(frozen=True)
+class PairFit:
+    """Least-squares polynomial of :func:`pair_potential` in the four joint angles:
+    ``exponents`` (n, 4), ``coefficients`` (n), the largest and RMS error [J] on the fit
+    samples and on fresh samples (``check_max``)."""
+
+    exponents: np.ndarray
+    coefficients: np.ndarray
+    fit_max: float
+    fit_rms: float
+    check_max: float
+    degree: int
+
+    def expression(self, q4) -> ca.SX:
+        terms = [
+            float(c)
+            * q4[0] ** int(e[0])
+            * q4[1] ** int(e[1])
+            * q4[2] ** int(e[2])
+            * q4[3] ** int(e[3])
+            for c, e in zip(self.coefficients, self.exponents, strict=True)
+        ]
+        return sum(terms)
+
+
+def _samples(n: int, seed: int) -> np.ndarray:
+    """``n`` joint configurations ``(q_H, q_F)`` of stance: leg lengths R_MIN-0.23 m, leg
+    angles within 0.7 rad of the trunk normal, trunk pitch below 0.3 rad."""
+    rng = np.random.default_rng(seed)
+    out = np.zeros((0, 4))
+    while out.shape[0] < n:
+        cols = []
+        for sign in (1.0, -1.0):  # hind knee, front knee (ASSUMPTIONS)
+            delta = np.arccos(rng.uniform(R_MIN, 0.23, 4 * n) / 0.24)
+            alpha = rng.uniform(-0.7, 0.7, 4 * n)
+            cols += [alpha + sign * delta, alpha - sign * delta]
+        X = np.column_stack(cols)
+        vH, vF = _foot_local(X[:, :2].T, 0.12), _foot_local(X[:, 2:].T, 0.12)
+        phi = -np.arctan2(vF[1] - vH[1], 0.33 + vF[0] - vH[0])
+        out = np.vstack([out, X[np.abs(phi) < 0.3]])
+    return out[:n]
+
+
 @functools.cache
-def radial_fit(l: float = 0.12, r0: float = R0, degree: int = DEGREE) -> np.ndarray:
-    """Coefficients (lowest first) of the least-squares polynomial in ``q_k`` of
-    ``(2 l cos(q_k/2) - r0)^2`` over ``|q_k| <= 2.2 rad`` (Section VI-A)."""
-    qk = np.linspace(-2.2, 2.2, 401)
-    return np.polynomial.polynomial.polyfit(qk, (2 * l * np.cos(qk / 2) - r0) ** 2, degree)
+def pair_fit(degree: int = DEGREE, n: int = 3000) -> PairFit:
+    """The polynomial fit of the pair potential (module docstring; Section VI-A)."""
+    q4 = ca.SX.sym("q", 4)
+    exact = ca.Function("U", [q4], [pair_potential(q4[:2], q4[2:])])
+    X = _samples(n, 0)
+    y = np.array(exact.map(n)(X.T)).ravel()
+    exps = np.array([e for e in np.ndindex(*(degree + 1,) * 4) if sum(e) <= degree], dtype=int)
+    V = np.prod(X[:, None, :] ** exps[None, :, :], axis=2)
+    coef, *_ = np.linalg.lstsq(V, y, rcond=None)
+    err = V @ coef - y
+    Xc = _samples(n // 4, 1)
+    yc = np.array(exact.map(Xc.shape[0])(Xc.T)).ravel()
+    Vc = np.prod(Xc[:, None, :] ** exps[None, :, :], axis=2)
+    return PairFit(
+        exps,
+        coef,
+        float(np.abs(err).max()),
+        float(np.sqrt(np.mean(err**2))),
+        float(np.abs(Vc @ coef - yc).max()),
+        degree,
+    )
 
 
 def build() -> HybridSystem:
@@ -108,8 +227,7 @@ def build() -> HybridSystem:
     mb = PlanarMultibody(q, qd, gravity=g)
     trunk = mb.floating_base(x=q[0], z=q[1], pitch=q[2])
     mb.add_body("trunk", trunk, mass=par["m_trunk"], inertia=par["I_trunk"])
-    coef = radial_fit(ref["l"])
-    U = 0
+    fit = pair_fit()
     for i, leg in enumerate(LEGS):
         qh, qk = q[3 + 2 * i], q[4 + 2 * i]
         side = -1.0 if leg[0] == "h" else 1.0
@@ -124,7 +242,7 @@ def build() -> HybridSystem:
             inertia=par["I_thigh"],
         )
         knee = thigh.translate((par["l"], 0.0))
-        shank = knee.revolute(qk)
+        shank = knee.revolute(q[2] + qk - np.pi / 2, absolute=True)  # q_k: shank vs trunk
         mb.add_body(
             f"shank_{leg}",
             shank,
@@ -135,8 +253,8 @@ def build() -> HybridSystem:
         mb.add_point(f"shoulder_{leg}", shoulder)
         mb.add_point(f"knee_{leg}", knee)
         mb.add_point(f"foot_{leg}", shank, (par["l"], 0.0))
-        alpha = qh + qk / 2
-        U += 0.5 * K_ALPHA * alpha**2 + 0.5 * K_R * sum(c * qk**n for n, c in enumerate(coef))
+    joint = {leg: (q[3 + 2 * i], q[4 + 2 * i]) for i, leg in enumerate(LEGS)}
+    U = sum(fit.expression(ca.vertcat(*joint[h_], *joint[f_])) for h_, f_ in PAIRS)
     M = mb.mass_matrix()
     h = mb.bias(U)
     joints_qd = qd[3:]

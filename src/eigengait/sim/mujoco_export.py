@@ -107,6 +107,7 @@ class MujocoModel:
     contact: GroundContact | None = None
     foot_geoms: tuple[int, ...] = field(default=())
     affine: tuple | None = None
+    evaluate: object = None  # buffered (compiled) call of ``force``
 
     def generalized_force(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         """The callback's force ``A^-T Q`` at ``(qpos, qvel)`` (zero when native); an affine
@@ -116,6 +117,8 @@ class MujocoModel:
         if self.affine is not None:
             f0, Kq, Kv = self.affine
             return f0 + Kq @ qpos + Kv @ qvel
+        if self.evaluate is not None:
+            return self.evaluate(qpos, qvel)
         return np.asarray(self.force(qpos, qvel)).ravel()
 
     def to_mujoco(self, x: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
@@ -211,6 +214,7 @@ def export_mujoco(
     limits: Mapping[str, tuple[float, float]] | None = None,
     timestep: float = 1e-4,
     integrator: str = "RK4",
+    compile: bool = True,
 ) -> MujocoModel:
     """Export ``system`` (a model whose mechanics carry a ``PlanarMultibody``) to MuJoCo.
 
@@ -221,7 +225,9 @@ def export_mujoco(
     that get contact spheres (default: points whose name contains ``foot``; none
     without ``contact``). ``limits``: ``{joint: (lo, hi)}`` in MuJoCo joint coordinates.
     ``timestep`` [s] and ``integrator`` (``"RK4"``, ``"Euler"``, ``"implicit"``,
-    ``"implicitfast"``) go to MJCF ``<option>``.
+    ``"implicitfast"``) go to MJCF ``<option>``. ``compile``: generate C code for a
+    nonlinear callback force (:func:`eigengait.sim.codegen.compile_function`, cached on
+    disk) and call it through a CasADi buffer (microseconds instead of a millisecond).
 
     Raises :class:`~eigengait.errors.ModelError` for a model without a multibody tree,
     joint values that are not affine in the coordinates, or more joints than coordinates
@@ -375,7 +381,29 @@ def export_mujoco(
         contact=contact,
         foot_geoms=foot_geoms,
         affine=affine,
+        evaluate=_buffered(force, nq, compile) if force is not None and affine is None else None,
     )
+
+
+def _buffered(fn: ca.Function, nq: int, compile: bool):
+    """``(qpos, qvel) -> qfrc`` through a CasADi buffer of ``fn`` (compiled if asked)."""
+    if compile:
+        from eigengait.sim.codegen import compile_function
+
+        fn = compile_function(fn)
+    buf, trigger = fn.buffer()
+    a, b, out = np.zeros(nq), np.zeros(nq), np.zeros(nq)
+    buf.set_arg(0, memoryview(a))
+    buf.set_arg(1, memoryview(b))
+    buf.set_res(0, memoryview(out))
+
+    def evaluate(qpos, qvel) -> np.ndarray:
+        a[:], b[:] = qpos, qvel
+        trigger()
+        return out.copy()
+
+    evaluate.keep = (fn, buf)  # the buffer points into fn and these arrays
+    return evaluate
 
 
 def affine_force(force: ca.Function, nq: int, *, samples: int = 4):
