@@ -9,11 +9,11 @@ Prints, interleaved and repeated (best of ``--repeat``):
   model: the wall-time ratio and the agreement error at 0.1 s (frictionless, where both
   ground models are the same spring-damper, and with mu = 1, where MuJoCo's soft friction
   cone differs from our tanh friction);
-* the real-time factor (simulated / wall time) of both, and of eigengait's event-exact
-  closed-loop trot of the reduced P-SLIP model (trotting paper, E^d = 14 J, 1 s).
-
-MuJoCo's closed loop of the segmented quadruped (Section VI) is not built yet: its
-real-time factor is not measured here.
+* the real-time factor (simulated / wall time) of both, and of the closed loops of the
+  trotting paper at E^d = 14 J, 1 s from z = 0.25 m at rest, interleaved: eigengait's
+  event-exact trot of the reduced P-SLIP model against the segmented robot in MuJoCo
+  (Section VI: 11 coordinates, implicitfast at dt = 1e-4 s, controller at 1 kHz in Python,
+  polynomial springs through the compiled passive callback), with their ratio.
 
 Usage: ``python benchmarks/mujoco_speed.py [--repeat N]`` (``make bench``).
 """
@@ -88,17 +88,34 @@ def main() -> None:
             f"|dqd| {ev:.1e}"
         )
     from eigengait.control.eigenmanifold_gaits import gait_controller, run_gait
+    from eigengait.control.eigenmanifold_segmented import (
+        PAPER_CONTACT,
+        SegmentedGait,
+        run_segmented_gait,
+    )
 
-    trot, _, _ = gait_controller("trot", energy=14.0)
+    trot, plan, manifold = gait_controller("trot", energy=14.0)
+    quad = export_mujoco(
+        robots.get("segmented_quadruped"),
+        contact=PAPER_CONTACT,
+        timestep=1e-4,
+        integrator="implicitfast",
+    )
     run_gait(trot, {"z": 0.25}, mode="flight", params={"E_d": 14.0}, t_final=0.2)  # warm-up
-    times = []
-    for _ in range(args.repeat):
+    reduced, full = [], []
+    for _ in range(args.repeat):  # interleaved
         t0 = time.perf_counter()
         run_gait(trot, {"z": 0.25}, mode="flight", params={"E_d": 14.0}, t_final=1.0)
-        times.append(time.perf_counter() - t0)
+        reduced.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        r = run_segmented_gait(quad, manifold, plan, SegmentedGait(energy=14.0), 1.0)
+        full.append(time.perf_counter() - t0)
+    tr, tf = min(reduced), min(full)
     print(
-        f"  eigengait closed-loop trot of the reduced model (event-exact), 1 s: "
-        f"{min(times) * 1e3:.0f} ms, real-time factor {1.0 / min(times):.2f}"
+        f"  closed-loop trot, 14 J, 1 s: eigengait reduced model (event-exact) {tr * 1e3:.0f} "
+        f"ms (real-time factor {1.0 / tr:.2f}); segmented robot in MuJoCo {tf * 1e3:.0f} ms "
+        f"({r.steps} steps, real-time factor {1.0 / tf:.2f}); ratio MuJoCo/eigengait "
+        f"{tf / tr:.2f} (different models: no agreement error)"
     )
 
 

@@ -246,10 +246,7 @@ def _figures(out: Path, run, mj, t_switch: float) -> Figures:
         a.legend(loc="upper left", fontsize=8)
     ax[0].set_title("Segmented quadruped in MuJoCo: trunk pose and velocity (cf. Fig. 10)")
     ax[-1].set_xlabel("time [s]")
-    fig.tight_layout()
-    figs.append("mujoco-trot-fig10.png")
-    fig.savefig(out / figs[-1], dpi=90)
-    plt.close(fig)
+    figs.append(_save(fig, out, "mujoco-trot-fig10.png"))
 
     fig, ax = plt.subplots(figsize=(7, 3))
     ax.plot(t, run.E_st, ".", ms=2, label="E_st (reduced-model energy, in stance)")
@@ -258,10 +255,7 @@ def _figures(out: Path, run, mj, t_switch: float) -> Figures:
     ax.set_ylabel("energy [J]")
     ax.set_title("Mechanical energy and its target (cf. Fig. 11)")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    figs.append("mujoco-trot-fig11.png")
-    fig.savefig(out / figs[-1], dpi=90)
-    plt.close(fig)
+    figs.append(_save(fig, out, "mujoco-trot-fig11.png"))
 
     w = t > t[-1] - 1.0
     fig, ax = plt.subplots(figsize=(7, 3))
@@ -271,10 +265,7 @@ def _figures(out: Path, run, mj, t_switch: float) -> Figures:
     ax.set_ylabel("stance joint torque [N m]")
     ax.set_title("Stance: input vs spring torques (cf. Fig. 13)")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    figs.append("mujoco-trot-fig13.png")
-    fig.savefig(out / figs[-1], dpi=90)
-    plt.close(fig)
+    figs.append(_save(fig, out, "mujoco-trot-fig13.png"))
 
     fig, ax = plt.subplots(figsize=(7, 3))
     ax.plot(t[w], run.F_n[w][:, [2, 1]].sum(axis=1), "k", label="front left + hind right")
@@ -283,10 +274,7 @@ def _figures(out: Path, run, mj, t_switch: float) -> Figures:
     ax.set_ylabel("normal force [N]")
     ax.set_title("Ground reaction forces of the diagonal pairs (cf. Fig. 14)")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    figs.append("mujoco-trot-fig14.png")
-    fig.savefig(out / figs[-1], dpi=90)
-    plt.close(fig)
+    figs.append(_save(fig, out, "mujoco-trot-fig14.png"))
     figs.append(_snapshots(out, run, mj))
     return figs
 
@@ -332,8 +320,13 @@ def _snapshots(out: Path, run, mj) -> str:
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m]")
     ax.set_title("Snapshots from MuJoCo's states; blue dots: feet in contact (cf. Fig. 12)")
+    return _save(fig, out, "mujoco-trot-fig12.png")
+
+
+def _save(fig, out: Path, name: str) -> str:
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
-    name = "mujoco-trot-fig12.png"
     fig.savefig(out / name, dpi=90)
     plt.close(fig)
     return name
