@@ -429,7 +429,17 @@ TINY = {
 }
 
 
-@pytest.mark.parametrize("key", [r.key for r in demo_reproductions.REPRODUCTIONS])
+# minutes of MuJoCo closed loops: run by `make test-slow` (tests/test_papers_quadruped.py)
+SLOW_REPRODUCTIONS = {"mujoco_trotting"}
+
+
+@pytest.mark.parametrize(
+    "key",
+    [
+        pytest.param(r.key, marks=pytest.mark.slow) if r.key in SLOW_REPRODUCTIONS else r.key
+        for r in demo_reproductions.REPRODUCTIONS
+    ],
+)
 def test_demo_reproduction_rows_and_figures(tmp_path, key):
     """Every reproduction computes rows that hold (a value, a published value or
     statement, a pass flag) and writes its figures."""

@@ -294,7 +294,7 @@ def _snapshots(out: Path, run, mj) -> str:
     }
     x = system.state_vector()
     fig, ax = plt.subplots(figsize=(9, 2.6))
-    idx = np.flatnonzero(run.t > run.t[-1] - 0.6)[::60]
+    idx = np.flatnonzero(run.t > run.t[-1] - 0.6)[::100]
     for k in idx:
         x[3:11] = run.q[k]
         x[:3] = run.trunk[k, :3]
