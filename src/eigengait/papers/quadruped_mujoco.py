@@ -115,10 +115,11 @@ def mujoco_trotting(
             unit="deg",
             source=setup,
             cause=f"within the bound at 10 J ({pitch_slow:.2f} deg over {TRANSIENT:g}-"
-            f"{t_switch:g} s) but not at 14 J ({pitch_fast:.2f} deg after {t_switch + 1:g} s): "
-            "the faster gait's touchdowns pitch the trunk (leg masses and impacts; the "
-            "paper gives neither its joint conventions nor its knee directions, ours are "
-            "assumed)",
+            f"{t_switch:g} s) but not at 14 J ({pitch_fast:.2f} deg after {t_switch + 1:g} s), "
+            "where the pitch swings stride by stride (Fig. 10 panel); not analysed further. "
+            "Known differences: the paper gives neither its joint conventions nor its knee "
+            "directions (ours are assumed), nor its contact solver (ours MuJoCo's soft "
+            "contact with k_d = 10, on which the feet bounce at touchdown, Fig. 14)",
             note=f"after t = {TRANSIENT:g} s, including the switch 10 -> 14 J; 10 J: "
             f"{pitch_slow:.2f} deg, 14 J: {pitch_fast:.2f} deg",
         )
@@ -137,8 +138,9 @@ def mujoco_trotting(
             tolerance_reason="'as much as 4 times' reads a peak ratio off Fig. 13: one unit "
             "of the printed digit",
             source=setup,
-            cause="the peak ratio differs from Fig. 13's: our input peaks at touchdown, where "
-            "the mode stabiliser corrects the impact",
+            cause="our largest input torque is larger relative to the springs than in "
+            "Fig. 13; where in stance it peaks is not analysed (the feet bounce at "
+            "touchdown on the k_d = 10 ground, Fig. 14, and the stabiliser answers)",
             note=f"peaks {np.abs(trot.tau_spring[st]).max():.2f} vs "
             f"{np.abs(trot.tau_in[st]).max():.2f} N m",
         )
