@@ -450,7 +450,11 @@ EXPECTED_DIFFERS = {
 
 
 # reproductions whose findings are asserted row by row in their own tests
-ROW_BY_ROW = {"modal_jumping": "tests/test_control_modal_jumping_figs.py (slow)"}
+ROW_BY_ROW = {
+    "modal_jumping": "tests/test_control_modal_jumping_figs.py (slow)",
+    "eigenmanifold_trotting": "tests/test_papers_quadruped.py",
+    "mujoco_trotting": "tests/test_papers_quadruped.py (slow)",
+}
 
 # reproductions that take more than about 10 s at demo size: their ledger checks run in
 # `make test-slow` (and every one runs in `make demo`)
@@ -462,6 +466,7 @@ LONG = {
     "modal_jumping",
     "eigenmanifold_trotting",
     "slip_stability_map",
+    "mujoco_trotting",  # minutes of MuJoCo closed loops (tests/test_papers_quadruped.py)
 }
 
 
