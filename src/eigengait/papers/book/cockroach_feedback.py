@@ -189,7 +189,7 @@ def schmitt_c_sweep(out: Path, *, n_c: int = 101) -> tuple[Rows, Figures]:
             + ", ".join(f"c = {c:g}: {s:.2f}" for c, s in share.items()),
             cause="not almost all gaits are stable at c = 0.1: lambda(0.1) = 0.1 lambda(1) - "
             "0.9 exceeds 1 where lambda(1) > 19, on our family at v = "
-            + ", ".join(f"{v:.3f}" for v in fam.values[unstable01])
+            + ", ".join(f"{v:.3f}" for v in np.unique(np.round(fam.values[unstable01], 3)))
             + " m/s (the steep ends of the family); the chapter's Fig. 3b speed range is "
             "not printed",
         ),
