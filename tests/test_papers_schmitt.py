@@ -53,3 +53,13 @@ def test_newton_fails_at_small_gains_and_the_fallback_continues_in_c(gait):
     got = robust_fixed_point(pm, params=params, fix=FIX, anchors=[fp])
     assert got.method.startswith("continuation from c = 1")
     np.testing.assert_allclose(got.z, fp.z, atol=1e-9)  # the gait does not depend on c
+
+
+def test_rigid_body_needs_the_delayed_pitch_term_for_period_one():
+    """Sect. 4.2: at c = 0.1 the rigid body's pitch pair sits on the unit circle
+    (quasi-periodic, Fig. 7); with c2 = 1.25 every multiplier is inside (Fig. 8)."""
+    from eigengait.papers.book.cockroach_feedback import _rigid_body_rows
+
+    quasi, delayed = _rigid_body_rows()
+    assert quasi["ours"] == pytest.approx(1.0, abs=1e-3) and quasi["verdict"] == "reproduced"
+    assert delayed["ours"] == pytest.approx(0.6026, abs=1e-3) and delayed["verdict"] == "reproduced"

@@ -9,7 +9,9 @@ N/m``, ``l = 0.015 m``, ``m = 0.0025 kg``, ``beta = 1.2``).
   almost linear), the gait family over the touchdown speed at ``c = 1`` and ``c = 0.1``
   (Fig. 3b: "almost all gaits are stabilized for c = 0.1"), and the fixed points at
   ``c = 0.1-0.3`` where Newton from the nominal guess stalls, found by
-  :func:`~eigengait.orbits.robust_fixed_point` (continuation in ``c`` from ``c = 1``).
+  :func:`~eigengait.orbits.robust_fixed_point` (continuation in ``c`` from ``c = 1``);
+  the rigid body (Sect. 4.2) at ``c = 0.1`` without and with the delayed pitch term
+  ``c2 = 1.25`` (Figs. 7 and 8).
 
 ASSUMPTIONS (the chapter is silent): the gait marked ``*`` in Fig. 3a is not identified
 by its speed; we take the gait at the preferred speed 0.25 m/s. The point mass has no
@@ -122,6 +124,7 @@ def schmitt_c_sweep(out: Path, *, n_c: int = 101) -> tuple[Rows, Figures]:
         for i in hit
     ]
     where = ", ".join(f"{v:.3f}" for v in at) or "nowhere on the family"
+    rigid = _rigid_body_rows()
     place = "Sect. 3.3, Fig. 3c"
     rows = [
         row(
@@ -208,6 +211,7 @@ def schmitt_c_sweep(out: Path, *, n_c: int = 101) -> tuple[Rows, Figures]:
             "fails there",
         ),
     ]
+    rows += rigid
     fig = Figure(figsize=(10, 4))
     ax = fig.subplots(1, 2)
     ax[0].plot(cs, curve, "-", label="ours (0.25 m/s)")
@@ -232,6 +236,68 @@ def schmitt_c_sweep(out: Path, *, n_c: int = 101) -> tuple[Rows, Figures]:
     name = "schmitt-c-sweep.png"
     fig.savefig(out / name, dpi=100)
     return rows, [name]
+
+
+QUASI_CLAIM = (
+    "Preliminary simulations of the rigid body SLIP model suggest that the control law "
+    "implementation stabilizes the system, but does not necessarily produce period one "
+    "gaits, since the quasiperiodic gaits observed in [8] also appear, as illustrated in "
+    "Fig. 7."
+)
+DELAY_CLAIM = (
+    "Fig. 8 illustrates the effect of the control law with delay feedback control included. "
+    "As illustrated, the system not only stabilizes, but stabilizes to a period one orbit."
+)
+
+
+def _rigid_body_rows() -> Rows:
+    """Sect. 4.2 on the rigid body (``d = 0.001 m``, ``I = 1.86e-7 kg m^2``, ``c = 0.1``):
+    without the delayed pitch term (Fig. 7) the pitch pair sits on the unit circle
+    (quasi-periodic motion), with ``c2 = 1.25`` (Fig. 8) every multiplier is inside. The
+    gait at 0.25 m/s, beta = 1.2 is periodic for every gain (symmetric stance); the hip
+    is on the body normal above the centre of mass (``rigid_slip``'s assumption)."""
+    from eigengait.orbits import PoincareMap, find_fixed_point, floquet_multipliers
+    from eigengait.robots import rigid_slip
+
+    pm = PoincareMap(rigid_slip.build(), "touchdown", guess=rigid_slip.NOMINAL_TOUCHDOWN, t_max=1.0)
+    fp = find_fixed_point(pm, fix={"speed": 0.25, "beta": 1.2})
+    fl = {
+        c2: floquet_multipliers(pm, fp.z, pm.param_vector({"c": 0.1, "c2": c2}), families=1)
+        for c2 in (0.0, 1.25)
+    }
+    pair = fl[0.0].nontrivial[np.argmax(np.abs(fl[0.0].nontrivial))]
+    fmt = lambda f: ", ".join(f"{m:.4f}" for m in f.nontrivial)  # noqa: E731
+    note = "hip on the body normal above the centre of mass (rigid_slip assumption: the "
+    note += "chapter's eq. (1) leaves the pin joint's direction to its Fig. 1)"
+    return [
+        row(
+            "schmitt.rigid body, c = 0.1, c2 = 0: largest multiplier (a complex pair on the "
+            "unit circle: quasi-periodic)",
+            float(abs(pair)),
+            QUASI_CLAIM,
+            kind="published-statement",
+            claim=QUASI_CLAIM,
+            place="Sect. 4.2, Fig. 7",
+            compare="check",
+            ok=bool(abs(abs(pair) - 1) < 1e-3 and abs(pair.imag) > 1e-3),
+            source=CHAPTER,
+            note=f"multipliers {fmt(fl[0.0])}; {note}",
+            cause="no complex pair on the unit circle: the motion is not quasi-periodic",
+        ),
+        row(
+            "schmitt.rigid body, c = 0.1, c2 = 1.25: spectral radius (period one, stable)",
+            fl[1.25].spectral_radius,
+            DELAY_CLAIM,
+            kind="published-statement",
+            claim=DELAY_CLAIM,
+            place="Sect. 4.2, Fig. 8",
+            compare="check",
+            ok=bool(fl[1.25].stable),
+            source=CHAPTER,
+            note=f"multipliers {fmt(fl[1.25])}; {note}",
+            cause="the delayed pitch term does not stabilise the period-one gait",
+        ),
+    ]
 
 
 def _as_point(fp, z):
