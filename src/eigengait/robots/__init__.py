@@ -34,6 +34,7 @@ _REGISTRY: dict[str, str] = {
     "cart_pendulum": "eigengait.robots.cart_pendulum",
     "flipflop": "eigengait.robots.flipflop",
     "lip": "eigengait.robots.lip",
+    "knee_muscle": "eigengait.robots.knee_muscle",
 }
 
 

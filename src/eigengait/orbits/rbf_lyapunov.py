@@ -1,0 +1,479 @@
+"""Lyapunov functions of an asymptotically stable equilibrium by meshless collocation with
+Wendland radial basis functions, and the basin estimates their sublevel sets give
+(Giesl and Wagner, "On the Determination of the Basin of Attraction for Stationary and
+Periodic Movements", Fast Motions in Biomechanics and Robotics, 2006, Sects. 2.1-2.4).
+
+For ``x' = F(x)`` with a stable equilibrium ``x0``:
+
+* :func:`vector_field`: ``F`` of one mode of a :class:`~eigengait.model.hybrid.HybridSystem`
+  (its CasADi flow at fixed parameters, inputs and time), batched, with its Jacobian;
+* :func:`local_lyapunov`: the local quadratic Lyapunov function ``q(x) = (x - x0)^T C
+  (x - x0)`` with ``DF(x0)^T C + C DF(x0) = -I`` (Sect. 2.2, Lemma 1), so ``q' = -||x -
+  x0||^2`` for the linearisation;
+* :func:`rbf_lyapunov`: the collocation of eq. 15, ``v(x) = sum_j alpha_j <grad_y Psi(x -
+  y), F(x_j)>|_{y = x_j}``, with ``alpha`` solving ``v'(x_i) = V'(x_i)`` at every centre:
+  ``V' = -||x - x0||^2`` (``target="distance"``) or ``V' = -c`` (``target="constant"``);
+  ``Psi(x) = psi_{k+2,k}(mu ||x||)`` is Wendland's compactly supported function;
+* :func:`lyapunov_basin`: Theorem 1's sublevel set ``K = {v <= R}`` (the component holding
+  ``x0``) with ``R`` the largest level for which ``v' < 0`` holds at every point of a dense
+  grid in ``K`` (not only at the centres); points where ``v' >= 0`` are allowed only
+  inside a verified sublevel set of the local Lyapunov function (the chapter's remedy near
+  ``x0``, end of Sect. 2.4);
+* :func:`fill_distance`: ``h = sup_{x in K} min_j ||x - x_j||``, the quantity of the error
+  estimate ``|v' - V'| <= c* h^kappa`` (Theorem 3, eq. 16; ``kappa = 1/2`` for ``k = 1``,
+  1 for ``k >= 2``); :func:`hexagonal_grid`: centres with a prescribed spacing.
+
+The collocation matrix is ``A_ij = -psi2(r) <d, F_i><d, F_j> - psi1(r) <F_i, F_j>`` with
+``d = x_i - x_j``, ``r = ||d||``, ``psi1(r) = psi'(r) / r`` and ``psi2(r) = psi1'(r) / r``
+(the generalised interpolation of Giesl's habilitation, ref. [8] of the chapter); it is
+symmetric and positive definite for distinct centres that are not equilibria. The dense
+check samples ``K`` on a grid: a numerical verification, not an interval-arithmetic proof.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import scipy.linalg
+from numpy.polynomial import Polynomial as P
+from scipy.spatial import cKDTree
+
+from eigengait.errors import ModelError
+from eigengait.serialize import compact_repr
+
+#: Wendland's psi_{k+2,k}(s) up to a positive factor (Wendland 1998, ref. [14]): the
+#: compactly supported functions of smoothness C^{2k} that are positive definite in R^n,
+#: n <= 3 (the chapter's choice l = k + 2). ``k = 1`` (``psi_{3,1}``) is left out: its
+#: ``psi2`` is singular at 0 and ``v`` only C^1, below Theorem 3's smoothness.
+_WENDLAND = {
+    2: P([3, 18, 35]) * P([1, -1]) ** 6,
+    3: P([1, 8, 25, 32]) * P([1, -1]) ** 8,
+}
+
+
+def _divide_by_s(poly: P) -> P:
+    """``poly(s) / s`` for a polynomial with ``poly(0) = 0`` (exact)."""
+    if abs(poly.coef[0]) > 1e-12 * np.abs(poly.coef).max():
+        raise AssertionError("Wendland derivative does not vanish at 0")
+    return P(poly.coef[1:])
+
+
+@dataclass(frozen=True)
+class Wendland:
+    """The radial basis function ``Psi(x) = psi_{k+2,k}(mu ||x||)`` with support radius
+    ``1 / mu``; ``k`` in 2, 3 (``v`` is then ``C^{2k-1}``; the error estimate of Theorem 3
+    then has ``kappa = 1``)."""
+
+    k: int = 2
+    mu: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.k not in _WENDLAND:
+            raise ModelError(f"Wendland: k must be one of {sorted(_WENDLAND)}, got {self.k!r}")
+        if not (math.isfinite(self.mu) and self.mu > 0):
+            raise ModelError(f"Wendland: mu must be a positive finite number, got {self.mu!r}")
+
+    def _polys(self) -> tuple[P, P, P]:
+        psi = _WENDLAND[self.k]
+        d1 = _divide_by_s(psi.deriv())  # psi'(s) / s
+        d2 = _divide_by_s(d1.deriv())  # (psi'(s)/s)' / s
+        return psi, d1, d2
+
+    def _eval(self, poly: P, r: np.ndarray, scale: float) -> np.ndarray:
+        s = self.mu * np.asarray(r, float)
+        return np.where(s < 1.0, scale * poly(np.minimum(s, 1.0)), 0.0)
+
+    def psi(self, r) -> np.ndarray:
+        """``psi(mu r)``."""
+        return self._eval(self._polys()[0], r, 1.0)
+
+    def psi1(self, r) -> np.ndarray:
+        """``psi1(r) = (d/dr psi(mu r)) / r``."""
+        return self._eval(self._polys()[1], r, self.mu**2)
+
+    def psi2(self, r) -> np.ndarray:
+        """``psi2(r) = (d/dr psi1(r)) / r``."""
+        return self._eval(self._polys()[2], r, self.mu**4)
+
+
+@dataclass(frozen=True)
+class VectorField:
+    """An autonomous vector field ``F: R^n -> R^n`` as CasADi Functions: ``fn`` (x -> F)
+    and ``jac`` (x -> DF). Call it with points of shape ``(n,)`` or ``(N, n)``."""
+
+    fn: ca.Function
+    jac: ca.Function
+    names: tuple[str, ...] = ()
+
+    @property
+    def n(self) -> int:
+        return int(self.fn.size1_in(0))
+
+    def __call__(self, x) -> np.ndarray:
+        x = np.asarray(x, float)
+        pts = np.atleast_2d(x)
+        if pts.shape[1] != self.n:
+            raise ModelError(f"vector field: expected points of size {self.n}, got {x.shape}")
+        out = np.asarray(self.fn(pts.T)).T  # a CasADi Function maps over columns
+        return out[0] if x.ndim == 1 else out
+
+    def jacobian(self, x) -> np.ndarray:
+        """``DF(x)``, shape ``(n, n)``."""
+        return np.asarray(self.jac(np.asarray(x, float)))
+
+
+def vector_field(
+    system,
+    mode: str | None = None,
+    *,
+    params: Mapping[str, float] | None = None,
+    inputs: Mapping[str, float] | None = None,
+    t: float = 0.0,
+) -> VectorField:
+    """The smooth flow of ``mode`` (default: the initial mode) of ``system`` at fixed
+    ``params``, ``inputs`` and time ``t`` as a :class:`VectorField`."""
+    mode = system.initial_mode if mode is None else mode
+    flow = system.flow_function(mode)
+    x = ca.SX.sym("x", system.nx)
+    f = flow(t, x, system.parameter_vector(params), system.input_vector(inputs))
+    fn = ca.Function("F", [x], [f])
+    jac = ca.Function("DF", [x], [ca.jacobian(f, x)])
+    return VectorField(fn, jac, tuple(system.state_names))
+
+
+@dataclass(frozen=True)
+class QuadraticLyapunov:
+    """``q(x) = (x - x0)^T C (x - x0)`` with ``DF(x0)^T C + C DF(x0) = -I`` (Sect. 2.2)."""
+
+    __repr__ = compact_repr
+
+    x0: np.ndarray
+    matrix: np.ndarray
+    eigenvalues: np.ndarray
+
+    def value(self, x) -> np.ndarray:
+        d = np.atleast_2d(x) - self.x0
+        return np.einsum("ni,ij,nj->n", d, self.matrix, d)
+
+    def derivative(self, x, field: VectorField) -> np.ndarray:
+        """The orbital derivative ``q'(x) = 2 (x - x0)^T C F(x)``."""
+        pts = np.atleast_2d(x)
+        return 2 * np.einsum("ni,ij,nj->n", pts - self.x0, self.matrix, field(pts))
+
+    def value_and_derivative(self, x, field: VectorField) -> tuple[np.ndarray, np.ndarray]:
+        """``(q(x), q'(x))``."""
+        return self.value(x), self.derivative(x, field)
+
+
+def local_lyapunov(field: VectorField, x0: Sequence[float]) -> QuadraticLyapunov:
+    """The local quadratic Lyapunov function of the equilibrium ``x0`` (Sect. 2.2), from
+    :func:`scipy.linalg.solve_continuous_lyapunov`; raises ``ModelError`` when ``x0`` is no
+    equilibrium or ``DF(x0)`` is not Hurwitz."""
+    x0 = _point(field, x0, "x0")
+    res = float(np.abs(field(x0)).max())
+    if res > 1e-8 * max(1.0, float(np.abs(x0).max())):
+        raise ModelError(f"local_lyapunov: x0 is not an equilibrium (|F(x0)| = {res:.3g})")
+    a = field.jacobian(x0)
+    lam = np.linalg.eigvals(a)
+    if not np.all(lam.real < 0):
+        raise ModelError(
+            f"local_lyapunov: DF(x0) is not Hurwitz (eigenvalues {np.round(lam, 6)}); "
+            "the equilibrium is not asymptotically stable"
+        )
+    c = scipy.linalg.solve_continuous_lyapunov(a.T, -np.eye(field.n))
+    return QuadraticLyapunov(x0, 0.5 * (c + c.T), lam)
+
+
+@dataclass(frozen=True)
+class RBFLyapunov:
+    """The collocated Lyapunov function of eq. 15: ``centers`` (N, n), ``forces`` =
+    ``F(centers)``, coefficients ``alpha`` (N,), the basis ``rbf``, the equilibrium ``x0``
+    and the ``target`` orbital derivative (``"distance"``: ``-||x - x0||^2``;
+    ``"constant"``: ``-c``)."""
+
+    __repr__ = compact_repr
+
+    centers: np.ndarray
+    forces: np.ndarray
+    alpha: np.ndarray
+    rbf: Wendland
+    x0: np.ndarray
+    target: str
+    c: float
+
+    def target_derivative(self, x) -> np.ndarray:
+        """``V'(x)``, the orbital derivative the collocation imposes."""
+        pts = np.atleast_2d(x)
+        if self.target == "distance":
+            return -np.sum((pts - self.x0) ** 2, axis=1)
+        return np.full(len(pts), -self.c)
+
+    def _terms(self, x, chunk: int = 20000):
+        """``(v, grad v)`` at points ``x``, from the centre pairs within the support."""
+        pts = np.atleast_2d(np.asarray(x, float))
+        if pts.shape[1] != self.centers.shape[1]:
+            raise ModelError(f"RBFLyapunov: expected points of size {self.centers.shape[1]}")
+        value, grad = np.zeros(len(pts)), np.zeros_like(pts)
+        tree = cKDTree(self.centers)
+        for lo in range(0, len(pts), chunk):
+            block = pts[lo : lo + chunk]
+            pairs = cKDTree(block).sparse_distance_matrix(
+                tree, 1.0 / self.rbf.mu, output_type="ndarray"
+            )
+            i, j, r = pairs["i"], pairs["j"], pairs["v"]
+            d = block[i] - self.centers[j]
+            dF = np.einsum("ni,ni->n", d, self.forces[j])
+            p1, a = self.rbf.psi1(r), self.alpha[j]
+            value[lo : lo + len(block)] = np.bincount(i, -a * p1 * dF, minlength=len(block))
+            g = -(a * self.rbf.psi2(r) * dF)[:, None] * d - (a * p1)[:, None] * self.forces[j]
+            for k in range(pts.shape[1]):
+                grad[lo : lo + len(block), k] = np.bincount(i, g[:, k], minlength=len(block))
+        return value, grad
+
+    def value(self, x) -> np.ndarray:
+        """``v(x) = -sum_j alpha_j psi1(r_j) <x - x_j, F(x_j)>``, shape ``(N,)``."""
+        return self._terms(x)[0]
+
+    def gradient(self, x) -> np.ndarray:
+        """``grad v(x)``, shape ``(N, n)``."""
+        return self._terms(x)[1]
+
+    def derivative(self, x, field: VectorField) -> np.ndarray:
+        """The orbital derivative ``v'(x) = <grad v(x), F(x)>``, shape ``(N,)``."""
+        return self.value_and_derivative(x, field)[1]
+
+    def value_and_derivative(self, x, field: VectorField) -> tuple[np.ndarray, np.ndarray]:
+        """``(v(x), v'(x))`` in one pass."""
+        pts = np.atleast_2d(np.asarray(x, float))
+        value, grad = self._terms(pts)
+        return value, np.einsum("ni,ni->n", grad, field(pts))
+
+
+def rbf_lyapunov(
+    field: VectorField,
+    x0: Sequence[float],
+    centers,
+    *,
+    rbf: Wendland | None = None,
+    target: str = "distance",
+    c: float = 1.0,
+) -> RBFLyapunov:
+    """Collocate a Lyapunov function of ``x' = F(x)`` at ``centers`` (N, n) (Sect. 2.4,
+    eq. 15): solve ``A alpha = V'(x_i)`` with the symmetric positive definite matrix of the
+    module docstring by a Cholesky factorisation. ``target="constant"`` (``V' = -c``)
+    needs centres away from ``x0``. A centre where ``F`` vanishes raises ``ModelError``."""
+    rbf = Wendland() if rbf is None else rbf
+    if target not in ("distance", "constant"):
+        raise ModelError(f"rbf_lyapunov: target must be 'distance' or 'constant', got {target!r}")
+    if not (math.isfinite(c) and c > 0):
+        raise ModelError(f"rbf_lyapunov: c must be a positive number, got {c!r}")
+    x0 = _point(field, x0, "x0")
+    X = np.asarray(centers, float)
+    if X.ndim != 2 or X.shape[1] != field.n or len(X) < 1:
+        raise ModelError(f"rbf_lyapunov: centers must have shape (N, {field.n}), got {X.shape}")
+    F = field(X)
+    speed = np.linalg.norm(F, axis=1)
+    if np.any(speed <= 1e-12 * max(1.0, float(speed.max()))):
+        bad = int(np.argmin(speed))
+        raise ModelError(
+            f"rbf_lyapunov: F vanishes at centre {bad} ({X[bad]}); remove equilibria from "
+            "the centres (the collocation matrix would be singular)"
+        )
+    d = X[:, None, :] - X[None, :, :]
+    r = np.linalg.norm(d, axis=2)
+    dFi = np.einsum("ijk,ik->ij", d, F)
+    dFj = np.einsum("ijk,jk->ij", d, F)
+    A = -rbf.psi2(r) * dFi * dFj - rbf.psi1(r) * (F @ F.T)
+    rhs = -np.sum((X - x0) ** 2, axis=1) if target == "distance" else np.full(len(X), -c)
+    try:
+        factor = scipy.linalg.cho_factor(A)
+    except np.linalg.LinAlgError as exc:
+        raise ModelError(
+            "rbf_lyapunov: the collocation matrix is not positive definite (duplicate "
+            "centres, or centres too close for the support radius)"
+        ) from exc
+    alpha = scipy.linalg.cho_solve(factor, rhs)
+    return RBFLyapunov(X, F, alpha, rbf, x0, target, float(c))
+
+
+@dataclass(frozen=True)
+class LevelSetBasin:
+    """Theorem 1's basin estimate ``K``: the component holding ``x0`` of ``{v < level}`` on
+    the grid ``axes`` (``inside``: boolean array of the grid's shape). ``checked``: grid
+    points where ``v' < 0`` was evaluated and holds inside ``K``; ``exceptional``: points
+    of ``K`` with ``v' >= 0`` inside the local function's verified set; ``limit``: what
+    fixed the level (``"v' >= 0"`` at a grid point, or ``"box"``: the grid's boundary)."""
+
+    __repr__ = compact_repr
+
+    axes: tuple[np.ndarray, ...]
+    inside: np.ndarray
+    level: float
+    limit: str
+    checked: int
+    exceptional: int
+    area: float
+
+    def contains(self, x) -> np.ndarray:
+        """Whether points lie in ``K`` (nearest grid point)."""
+        pts = np.atleast_2d(np.asarray(x, float))
+        idx = []
+        for k, ax in enumerate(self.axes):
+            step = ax[1] - ax[0]
+            i = np.rint((pts[:, k] - ax[0]) / step).astype(int)
+            idx.append(np.clip(i, 0, len(ax) - 1))
+            outside = (i < 0) | (i >= len(ax))
+            if k == 0:
+                off = outside
+            else:
+                off |= outside
+        return self.inside[tuple(idx)] & ~off
+
+    def points(self) -> np.ndarray:
+        """The grid points of ``K``, shape ``(M, n)``."""
+        mesh = np.meshgrid(*self.axes, indexing="ij")
+        return np.stack([m[self.inside] for m in mesh], axis=1)
+
+
+def lyapunov_basin(
+    lyap: RBFLyapunov | QuadraticLyapunov,
+    field: VectorField,
+    lower: Sequence[float],
+    upper: Sequence[float],
+    *,
+    resolution: int | Sequence[int] = 201,
+    local: LevelSetBasin | None = None,
+    local_function: QuadraticLyapunov | None = None,
+) -> LevelSetBasin:
+    """The largest sublevel set of ``lyap`` on the box ``[lower, upper]`` on which ``v' <
+    0`` holds at every point of a grid of ``resolution`` points per axis (Theorem 1; the
+    grid point at ``x0`` itself is exempt). With ``local`` (the estimate of
+    ``local_function``, itself from this function), points with ``v' >= 0`` inside the
+    local estimate are allowed: trajectories through them stay in the local estimate and
+    converge (the chapter's treatment of the neighbourhood of ``x0``)."""
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    n = field.n
+    if lower.shape != (n,) or upper.shape != (n,) or not np.all(upper > lower):
+        raise ModelError(f"lyapunov_basin: need lower < upper of size {n}, got {lower}, {upper}")
+    res = np.broadcast_to(np.asarray(resolution, int), (n,))
+    if np.any(res < 3):
+        raise ModelError(f"lyapunov_basin: resolution must be >= 3, got {resolution!r}")
+    if (local is None) != (local_function is None):
+        raise ModelError("lyapunov_basin: give local and local_function together")
+    axes = tuple(np.linspace(lower[k], upper[k], res[k]) for k in range(n))
+    mesh = np.meshgrid(*axes, indexing="ij")
+    pts = np.stack([m.ravel() for m in mesh], axis=1)
+    v, dv = lyap.value_and_derivative(pts, field)
+    spacing = min(float(ax[1] - ax[0]) for ax in axes)
+    at_x0 = np.linalg.norm(pts - lyap.x0, axis=1) < 0.5 * spacing
+    allowed = at_x0.copy()
+    if local is not None:
+        allowed |= local.contains(pts) & (local_function.value(pts) < local.level)
+    stop = (dv >= 0) & ~allowed
+    border = np.zeros(mesh[0].shape, bool)
+    for k in range(n):
+        sl = [slice(None)] * n
+        sl[k] = [0, -1]
+        border[tuple(sl)] = True
+    home = tuple(int(np.argmin(np.abs(ax - lyap.x0[k]))) for k, ax in enumerate(axes))
+    level, limit, fill = _flood(v.reshape(mesh[0].shape), stop.reshape(border.shape), border, home)
+    inside = fill < level
+    flat = inside.ravel()
+    cell = float(np.prod([ax[1] - ax[0] for ax in axes]))
+    return LevelSetBasin(
+        axes,
+        inside,
+        level,
+        limit,
+        int(np.sum(flat & (dv < 0))),
+        int(np.sum(flat & (dv >= 0) & ~at_x0)),
+        float(flat.sum()) * cell,
+    )
+
+
+def _flood(v: np.ndarray, stop: np.ndarray, border: np.ndarray, home: tuple[int, ...]):
+    """Priority flood from ``home``: ``fill[p]`` = the least, over grid paths from ``home``
+    to ``p``, of the largest ``v`` on the path, so that ``{fill < R}`` is the component of
+    ``{v < R}`` holding ``home``. The level is the fill value of the first ``stop`` or
+    ``border`` point reached: the largest ``R`` whose component avoids both."""
+    fill = np.full(v.shape, np.inf)
+    fill[home] = v[home]
+    heap = [(float(v[home]), home)]
+    done = np.zeros(v.shape, bool)
+    while heap:
+        f, p = heapq.heappop(heap)
+        if done[p]:
+            continue
+        done[p] = True
+        if stop[p] or border[p]:
+            return f, ("v' >= 0" if stop[p] else "box"), fill
+        for k in range(v.ndim):
+            for step in (-1, 1):
+                q = list(p)
+                q[k] += step
+                q = tuple(q)
+                if 0 <= q[k] < v.shape[k] and not done[q]:
+                    fq = max(f, float(v[q]))
+                    if fq < fill[q]:
+                        fill[q] = fq
+                        heapq.heappush(heap, (fq, q))
+    return math.inf, "box", fill
+
+
+def fill_distance(centers, samples) -> float:
+    """``h = max over samples of the distance to the nearest centre`` (Theorem 3): the
+    fill distance of ``centers`` in the set that ``samples`` (M, n) discretise."""
+    return float(cKDTree(np.asarray(centers, float)).query(np.asarray(samples, float))[0].max())
+
+
+def hexagonal_grid(
+    lower: Sequence[float],
+    upper: Sequence[float],
+    spacing: float,
+    *,
+    exclude: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> np.ndarray:
+    """A hexagonal grid of spacing ``spacing`` in the 2-D box ``[lower, upper]`` (the
+    chapter's references use hexagonal grids), without the points where ``exclude(pts)``
+    is true; shape ``(N, 2)``."""
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    if lower.shape != (2,) or upper.shape != (2,) or not np.all(upper > lower):
+        raise ModelError(f"hexagonal_grid: need 2-D lower < upper, got {lower}, {upper}")
+    if not (math.isfinite(spacing) and spacing > 0):
+        raise ModelError(f"hexagonal_grid: spacing must be positive, got {spacing!r}")
+    dy = spacing * math.sqrt(3) / 2
+    rows = []
+    for i, y in enumerate(np.arange(lower[1], upper[1] + 1e-12, dy)):
+        xs = np.arange(lower[0] + (spacing / 2 if i % 2 else 0.0), upper[0] + 1e-12, spacing)
+        rows.append(np.stack([xs, np.full_like(xs, y)], axis=1))
+    pts = np.concatenate(rows)
+    if exclude is not None:
+        pts = pts[~np.asarray(exclude(pts), bool)]
+    return pts
+
+
+def _point(field: VectorField, x, name: str) -> np.ndarray:
+    x = np.asarray(x, float)
+    if x.shape != (field.n,) or not np.all(np.isfinite(x)):
+        raise ModelError(f"{name}: expected a finite point of size {field.n}, got {x!r}")
+    return x
+
+
+__all__ = [
+    "LevelSetBasin",
+    "QuadraticLyapunov",
+    "RBFLyapunov",
+    "VectorField",
+    "Wendland",
+    "fill_distance",
+    "hexagonal_grid",
+    "local_lyapunov",
+    "lyapunov_basin",
+    "rbf_lyapunov",
+    "vector_field",
+]
