@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 import scipy.linalg
-from numpy.polynomial import Polynomial as P
+from numpy.polynomial import Polynomial
 from scipy.spatial import cKDTree
 
 from eigengait.errors import ModelError
@@ -51,16 +51,16 @@ from eigengait.serialize import compact_repr
 #: n <= 3 (the chapter's choice l = k + 2). ``k = 1`` (``psi_{3,1}``) is left out: its
 #: ``psi2`` is singular at 0 and ``v`` only C^1, below Theorem 3's smoothness.
 _WENDLAND = {
-    2: P([3, 18, 35]) * P([1, -1]) ** 6,
-    3: P([1, 8, 25, 32]) * P([1, -1]) ** 8,
+    2: Polynomial([3, 18, 35]) * Polynomial([1, -1]) ** 6,
+    3: Polynomial([1, 8, 25, 32]) * Polynomial([1, -1]) ** 8,
 }
 
 
-def _divide_by_s(poly: P) -> P:
+def _divide_by_s(poly: Polynomial) -> Polynomial:
     """``poly(s) / s`` for a polynomial with ``poly(0) = 0`` (exact)."""
     if abs(poly.coef[0]) > 1e-12 * np.abs(poly.coef).max():
         raise AssertionError("Wendland derivative does not vanish at 0")
-    return P(poly.coef[1:])
+    return Polynomial(poly.coef[1:])
 
 
 @dataclass(frozen=True)
@@ -78,13 +78,13 @@ class Wendland:
         if not (math.isfinite(self.mu) and self.mu > 0):
             raise ModelError(f"Wendland: mu must be a positive finite number, got {self.mu!r}")
 
-    def _polys(self) -> tuple[P, P, P]:
+    def _polys(self) -> tuple[Polynomial, Polynomial, Polynomial]:
         psi = _WENDLAND[self.k]
         d1 = _divide_by_s(psi.deriv())  # psi'(s) / s
         d2 = _divide_by_s(d1.deriv())  # (psi'(s)/s)' / s
         return psi, d1, d2
 
-    def _eval(self, poly: P, r: np.ndarray, scale: float) -> np.ndarray:
+    def _eval(self, poly: Polynomial, r: np.ndarray, scale: float) -> np.ndarray:
         s = self.mu * np.asarray(r, float)
         return np.where(s < 1.0, scale * poly(np.minimum(s, 1.0)), 0.0)
 

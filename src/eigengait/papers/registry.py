@@ -48,6 +48,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from eigengait.papers.book.basin_rbf import basin_rbf_repro
 from eigengait.papers.book.capture_margins import capture_margins_repro
 from eigengait.papers.book.compass_gait import compass_gait, compass_gait_basin
 from eigengait.papers.book.flipflop import flipflop_stability
@@ -293,6 +294,14 @@ REPRODUCTIONS: tuple[Reproduction, ...] = (
         ("lip",),
         capture_margins_repro,
         cheap=False,
+        seed="book",
+    ),
+    Reproduction(
+        "basin_rbf",
+        "Knee Floquet exponents and Borg bounds (Table 1); RBF Lyapunov basin estimate",
+        "Giesl and Wagner, Fast Motions 2006",
+        ("knee_muscle",),
+        basin_rbf_repro,
         seed="book",
     ),
 )
