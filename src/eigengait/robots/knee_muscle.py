@@ -49,8 +49,9 @@ EXAMPLES = {
 }
 OPTIONS: dict = {}
 SCENARIOS = {
-    # the periodic movement of example (i) from its own initial point, one period
-    "uniform": dict(init={"x": 0.77, "v": 0.07}, t_final=6.283185307179586, method="rosenbrock"),
+    # the periodic movement of example (i) from its own initial point
+    # (0.5 s: the fast eigenvalue, about -8000 /s, makes explicit reference runs long)
+    "uniform": dict(init={"x": 0.77, "v": 0.07}, t_final=0.5, method="rosenbrock"),
 }
 
 
