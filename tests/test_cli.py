@@ -440,6 +440,7 @@ LONG = {
     "modal_jumping",
     "eigenmanifold_trotting",
     "slip_stability_map",
+    "basin_rbf",
 }
 
 
