@@ -135,3 +135,39 @@ def test_vector_field_of_a_zoo_model_is_its_flow():
     F = vector_field(duffing, params={"k3": 2.0})
     np.testing.assert_allclose(F([0.5, 0.1]), [0.1, -(0.5 + 2.0 * 0.125)])
     np.testing.assert_allclose(F.jacobian([0.0, 0.0]), [[0, 1], [-1, 0]])
+
+
+def _periodic_system():
+    """``x' = -(1 + 0.5 sin t)(x - sin t) - (x - sin t)^3 + cos t``: ``x~ = sin t`` is a
+    stable 2 pi-periodic solution; in ``y = x - sin t``, ``y' = -(1 + 0.5 sin t) y - y^3``."""
+    from eigengait.model.builder import HybridSystemBuilder
+
+    b = HybridSystemBuilder("forced")
+    (x,) = b.states("x", defaults=(0.0,))
+    y = x - ca.sin(b.t)
+    b.mode("flow", flow=[-(1 + 0.5 * ca.sin(b.t)) * y - y**3 + ca.cos(b.t)])
+    return b.build(initial_mode="flow")
+
+
+def test_periodic_collocation_sect_3_4():
+    from eigengait.orbits.rbf_lyapunov import periodic_vector_field
+
+    T = 2 * np.pi
+    G = periodic_vector_field(_periodic_system(), orbit=lambda t: ca.sin(t))
+    z = np.array([[0.3, 0.7], [2.0, -0.4]])
+    np.testing.assert_allclose(G(z)[:, 1], -(1 + 0.5 * np.sin(z[:, 0])) * z[:, 1] - z[:, 1] ** 3)
+    np.testing.assert_allclose(G(z)[:, 0], 1.0)
+    ts, ys = np.arange(0, T, T / 16), np.linspace(-1.6, 1.6, 17)
+    X = np.stack(np.meshgrid(ts, ys, indexing="ij"), -1).reshape(-1, 2)
+    v = rbf_lyapunov(G, [0.0, 0.0], X, rbf=Wendland(2, mu=1 / 1.5), period=T)
+    np.testing.assert_allclose(v.derivative(X, G), -(X[:, 1] ** 2), atol=1e-8)
+    probe = np.array([[0.1, 0.8], [3.0, -1.1], [5.9, 0.5]])
+    one_period = np.array([T, 0.0])
+    np.testing.assert_allclose(v.value(probe + one_period), v.value(probe), atol=1e-10)
+    # dense check of the decrease condition away from the orbit (Theorem 4)
+    g = np.stack(np.meshgrid(np.linspace(0, T, 81), np.linspace(0.3, 1.4, 23)), -1)
+    g = g.reshape(-1, 2)
+    for sign in (1, -1):
+        assert np.all(v.derivative(g * [1, sign], G) < 0)
+    with pytest.raises(ModelError, match=r"\[0, period\)"):
+        rbf_lyapunov(G, [0.0, 0.0], X + one_period, period=T)

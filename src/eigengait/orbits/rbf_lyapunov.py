@@ -194,7 +194,8 @@ class RBFLyapunov:
     """The collocated Lyapunov function of eq. 15: ``centers`` (N, n), ``forces`` =
     ``F(centers)``, coefficients ``alpha`` (N,), the basis ``rbf``, the equilibrium ``x0``
     and the ``target`` orbital derivative (``"distance"``: ``-||x - x0||^2``;
-    ``"constant"``: ``-c``)."""
+    ``"constant"``: ``-c``). With a ``period`` the first coordinate is the time ``t`` of a
+    ``T``-periodic system (Sect. 3.4) and ``v(t + T, y) = v(t, y)``."""
 
     __repr__ = compact_repr
 
@@ -205,32 +206,52 @@ class RBFLyapunov:
     x0: np.ndarray
     target: str
     c: float
+    period: float | None = None
 
     def target_derivative(self, x) -> np.ndarray:
-        """``V'(x)``, the orbital derivative the collocation imposes."""
+        """``V'(x)``, the orbital derivative the collocation imposes (periodic case:
+        ``-||y - y0||^2``, without the time coordinate)."""
         pts = np.atleast_2d(x)
         if self.target == "distance":
-            return -np.sum((pts - self.x0) ** 2, axis=1)
+            first = 0 if self.period is None else 1
+            return -np.sum((pts[:, first:] - self.x0[first:]) ** 2, axis=1)
         return np.full(len(pts), -self.c)
+
+    def _images(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The centres with their periodic images ``t_j + m T`` (the sum over ``m`` of
+        Sect. 3.4: finitely many reach a point, by the compact support)."""
+        if self.period is None:
+            return self.centers, self.forces, self.alpha
+        shifts = _shifts(self.period, self.rbf, self.centers.shape[1])
+        n = len(shifts)
+        return (
+            np.concatenate([self.centers + s for s in shifts]),
+            np.tile(self.forces, (n, 1)),
+            np.tile(self.alpha, n),
+        )
 
     def _terms(self, x, chunk: int = 20000):
         """``(v, grad v)`` at points ``x``, from the centre pairs within the support."""
         pts = np.atleast_2d(np.asarray(x, float))
         if pts.shape[1] != self.centers.shape[1]:
             raise ModelError(f"RBFLyapunov: expected points of size {self.centers.shape[1]}")
+        if self.period is not None:
+            pts = pts.copy()
+            pts[:, 0] = np.mod(pts[:, 0], self.period)
+        centers, forces, alpha = self._images()
         value, grad = np.zeros(len(pts)), np.zeros_like(pts)
-        tree = cKDTree(self.centers)
+        tree = cKDTree(centers)
         for lo in range(0, len(pts), chunk):
             block = pts[lo : lo + chunk]
             pairs = cKDTree(block).sparse_distance_matrix(
                 tree, 1.0 / self.rbf.mu, output_type="ndarray"
             )
             i, j, r = pairs["i"], pairs["j"], pairs["v"]
-            d = block[i] - self.centers[j]
-            dF = np.einsum("ni,ni->n", d, self.forces[j])
-            p1, a = self.rbf.psi1(r), self.alpha[j]
+            d = block[i] - centers[j]
+            dF = np.einsum("ni,ni->n", d, forces[j])
+            p1, a = self.rbf.psi1(r), alpha[j]
             value[lo : lo + len(block)] = np.bincount(i, -a * p1 * dF, minlength=len(block))
-            g = -(a * self.rbf.psi2(r) * dF)[:, None] * d - (a * p1)[:, None] * self.forces[j]
+            g = -(a * self.rbf.psi2(r) * dF)[:, None] * d - (a * p1)[:, None] * forces[j]
             for k in range(pts.shape[1]):
                 grad[lo : lo + len(block), k] = np.bincount(i, g[:, k], minlength=len(block))
         return value, grad
@@ -262,11 +283,17 @@ def rbf_lyapunov(
     rbf: Wendland | None = None,
     target: str = "distance",
     c: float = 1.0,
+    period: float | None = None,
 ) -> RBFLyapunov:
     """Collocate a Lyapunov function of ``x' = F(x)`` at ``centers`` (N, n) (Sect. 2.4,
     eq. 15): solve ``A alpha = V'(x_i)`` with the symmetric positive definite matrix of the
     module docstring by a Cholesky factorisation. ``target="constant"`` (``V' = -c``)
-    needs centres away from ``x0``. A centre where ``F`` vanishes raises ``ModelError``."""
+    needs centres away from ``x0``. A centre where ``F`` vanishes raises ``ModelError``.
+
+    Time-periodic systems (Sect. 3.4): give ``period=T`` and a field of ``z = (t, y)``
+    with ``F(z) = (1, G(t, y))`` (:func:`periodic_vector_field`), centres with ``t`` in
+    ``[0, T)`` and ``x0 = (0, y0)`` (the periodic orbit moved to ``y0``, usually 0); the
+    ansatz sums each centre's images ``t_j + m T`` and ``V' = -||y - y0||^2``."""
     rbf = Wendland() if rbf is None else rbf
     if target not in ("distance", "constant"):
         raise ModelError(f"rbf_lyapunov: target must be 'distance' or 'constant', got {target!r}")
@@ -284,12 +311,19 @@ def rbf_lyapunov(
             f"rbf_lyapunov: F vanishes at centre {bad} ({X[bad]}); remove equilibria from "
             "the centres (the collocation matrix would be singular)"
         )
-    d = X[:, None, :] - X[None, :, :]
-    r = np.linalg.norm(d, axis=2)
-    dFi = np.einsum("ijk,ik->ij", d, F)
-    dFj = np.einsum("ijk,jk->ij", d, F)
-    A = -rbf.psi2(r) * dFi * dFj - rbf.psi1(r) * (F @ F.T)
-    rhs = -np.sum((X - x0) ** 2, axis=1) if target == "distance" else np.full(len(X), -c)
+    if period is not None:
+        if not (math.isfinite(period) and period > 0):
+            raise ModelError(f"rbf_lyapunov: period must be positive, got {period!r}")
+        if np.any((X[:, 0] < 0) | (X[:, 0] >= period)):
+            raise ModelError("rbf_lyapunov: periodic centres need t (column 0) in [0, period)")
+    shifts = [np.zeros(field.n)] if period is None else _shifts(period, rbf, field.n)
+    A = sum(_collocation_matrix(X, F, X + s, rbf) for s in shifts)
+    first = 0 if period is None else 1
+    rhs = (
+        -np.sum((X[:, first:] - x0[first:]) ** 2, axis=1)
+        if target == "distance"
+        else np.full(len(X), -c)
+    )
     try:
         factor = scipy.linalg.cho_factor(A)
     except np.linalg.LinAlgError as exc:
@@ -298,7 +332,54 @@ def rbf_lyapunov(
             "centres, or centres too close for the support radius)"
         ) from exc
     alpha = scipy.linalg.cho_solve(factor, rhs)
-    return RBFLyapunov(X, F, alpha, rbf, x0, target, float(c))
+    return RBFLyapunov(X, F, alpha, rbf, x0, target, float(c), period)
+
+
+def _collocation_matrix(Xa, F, Xb, rbf: Wendland) -> np.ndarray:
+    """``A_ij = -psi2(r) <d, F_i><d, F_j> - psi1(r) <F_i, F_j>``, ``d = x_i - y_j``."""
+    d = Xa[:, None, :] - Xb[None, :, :]
+    r = np.linalg.norm(d, axis=2)
+    dFi = np.einsum("ijk,ik->ij", d, F)
+    dFj = np.einsum("ijk,jk->ij", d, F)
+    return -rbf.psi2(r) * dFi * dFj - rbf.psi1(r) * (F @ F.T)
+
+
+def _shifts(period: float, rbf: Wendland, n: int) -> list[np.ndarray]:
+    """Offsets ``m T e_t`` of the periodic images that can reach ``[0, T)``."""
+    reach = math.ceil(1.0 / (rbf.mu * period)) + 1
+    out = []
+    for m in range(-reach, reach + 1):
+        e = np.zeros(n)
+        e[0] = m * period
+        out.append(e)
+    return out
+
+
+def periodic_vector_field(
+    system,
+    mode: str | None = None,
+    *,
+    params: Mapping[str, float] | None = None,
+    inputs: Mapping[str, float] | None = None,
+    orbit: Callable[[ca.SX], ca.SX] | None = None,
+) -> VectorField:
+    """The autonomous field ``z' = (1, G(t, y))`` of a time-dependent flow on ``z = (t,
+    y)`` (Sect. 3.4). With ``orbit`` (``t -> x~(t)``, CasADi expressions) the orbit is moved
+    to ``y = 0``: ``G(t, y) = f(t, y + x~(t)) - x~'(t)`` (eq. 18); else ``G = f``."""
+    mode = system.initial_mode if mode is None else mode
+    flow = system.flow_function(mode)
+    t, y = ca.SX.sym("t"), ca.SX.sym("y", system.nx)
+    p, u = system.parameter_vector(params), system.input_vector(inputs)
+    if orbit is None:
+        g = flow(t, y, p, u)
+    else:
+        xt = ca.vertcat(orbit(t))
+        g = flow(t, y + xt, p, u) - ca.jacobian(xt, t)
+    z = ca.vertcat(t, y)
+    f = ca.vertcat(1, g)
+    fn = ca.Function("F", [z], [f])
+    jac = ca.Function("DF", [z], [ca.jacobian(f, z)])
+    return VectorField(fn, jac, ("t", *system.state_names))
 
 
 @dataclass(frozen=True)
@@ -474,6 +555,7 @@ __all__ = [
     "hexagonal_grid",
     "local_lyapunov",
     "lyapunov_basin",
+    "periodic_vector_field",
     "rbf_lyapunov",
     "vector_field",
 ]
