@@ -11,6 +11,9 @@ families, stability maps and basins (spec M2, M4, M6).
 * :func:`continue_gait_family`: pseudo-arclength continuation with fold/flip detection;
 * :func:`stability_map`: fixed points and stability over a two-parameter grid as one batch;
 * :func:`basin_of_attraction`: sampled basins and a Lyapunov sublevel-set estimate;
+* :func:`rbf_lyapunov`, :func:`local_lyapunov`, :func:`lyapunov_basin`: Lyapunov
+  functions of equilibria (and periodic orbits of time-periodic flows) by Wendland RBF
+  collocation and their densely checked sublevel-set basins (Giesl and Wagner);
 * :func:`swing_leg_retraction`: a stride-level controller as part of the model.
 
 Numerical failures raise :class:`OrbitError` (a :class:`~eigengait.errors.SimulationError`
@@ -36,6 +39,16 @@ from eigengait.orbits.floquet import (
 )
 from eigengait.orbits.newton import FixedPoint, NewtonOptions, find_fixed_point
 from eigengait.orbits.poincare import PoincareMap
+from eigengait.orbits.rbf_lyapunov import (
+    LevelSetBasin,
+    RBFLyapunov,
+    Wendland,
+    local_lyapunov,
+    lyapunov_basin,
+    periodic_vector_field,
+    rbf_lyapunov,
+    vector_field,
+)
 from eigengait.orbits.results import OrbitError, Return, ReturnJacobian
 from eigengait.orbits.section import Hyperplane
 from eigengait.orbits.stability_map import STATUS_NAMES, StabilityMap, stability_map
@@ -49,22 +62,30 @@ __all__ = [
     "Floquet",
     "GaitFamily",
     "Hyperplane",
+    "LevelSetBasin",
     "LyapunovEstimate",
     "Monodromy",
     "NewtonOptions",
     "OrbitError",
     "PoincareMap",
+    "RBFLyapunov",
     "Return",
     "ReturnJacobian",
     "StabilityMap",
     "TrivialMultiplier",
+    "Wendland",
     "basin_of_attraction",
     "classify",
     "continue_gait_family",
     "find_fixed_point",
     "floquet_multipliers",
     "join_families",
+    "local_lyapunov",
+    "lyapunov_basin",
     "monodromy_matrix",
+    "periodic_vector_field",
+    "rbf_lyapunov",
     "stability_map",
     "swing_leg_retraction",
+    "vector_field",
 ]
