@@ -52,4 +52,4 @@ def test_basin_rbf_rows(tmp_path):
         == "reproduced"
     )
     rbf = [r for r in rows if r["kind"] == "other-system"]
-    assert len(rbf) == 2 and all(r["verdict"] == "reproduced" for r in rbf)
+    assert len(rbf) == 3 and all(r["verdict"] == "reproduced" for r in rbf)

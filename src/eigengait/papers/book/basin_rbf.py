@@ -167,6 +167,24 @@ def _van_der_pol():
     return b.build(initial_mode="flow")
 
 
+def _true_basin_area() -> float:
+    """The area inside the reversed oscillator's unstable cycle: the Van der Pol limit
+    cycle (time reversed), simulated forward to convergence, by the shoelace formula."""
+    from eigengait.model.builder import HybridSystemBuilder
+    from eigengait.sim import SimOptions, simulate
+
+    b = HybridSystemBuilder("van_der_pol")
+    x, y = b.states("x y", defaults=(2.0, 0.0))
+    b.mode("flow", flow=[y, -x + (1 - x**2) * y])
+    b.transition("section", "flow", "flow", guard=y, direction="falling")
+    vdp = b.build(initial_mode="flow")
+    traj = simulate(vdp, t_final=40.0, options=SimOptions(rtol=1e-10, atol=1e-12, samples=400))
+    t_cross = [e.time for e in traj.events]
+    keep = (traj.t >= t_cross[-2]) & (traj.t <= t_cross[-1])
+    px, py = traj.x[keep, 0], traj.x[keep, 1]
+    return float(0.5 * abs(np.dot(px, np.roll(py, 1)) - np.dot(py, np.roll(px, 1))))
+
+
 def _rbf_rows(rows: Rows, spacing: float, resolution: int):
     from eigengait.orbits.rbf_lyapunov import (
         Wendland,
@@ -222,6 +240,23 @@ def _rbf_rows(rows: Rows, spacing: float, resolution: int):
             source=f"{SOURCE}; reversed Van der Pol, grid {resolution}^2; areas "
             f"{est.area:.2f} and {local.area:.2f}; fill distance in K "
             f"{fill_distance(X, pts):.3f}",
+        )
+    )
+    basin = _true_basin_area()
+    rows.append(
+        row(
+            "basin estimates against the true basin (inside the unstable cycle): RBF area",
+            est.area / basin,
+            "subsets of the basin of attraction which cover each compact set",
+            kind="other-system",
+            claim="one can find subsets of the basin of attraction which cover each compact "
+            "set in the basin of attraction",
+            place="Sect. 2.4 (with values of v also prescribed, ref. [8])",
+            compare="check",
+            ok=local.area / basin < est.area / basin < 1.0,
+            source=f"{SOURCE}; reversed Van der Pol: true basin area {basin:.3f} (simulated "
+            f"cycle), RBF {est.area:.3f}, local quadratic {local.area:.3f}; the mixed ansatz "
+            "that would cover more is not implemented",
         )
     )
     return vdp, F, q, local, v, est
