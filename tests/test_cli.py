@@ -441,6 +441,7 @@ LONG = {
     "eigenmanifold_trotting",
     "slip_stability_map",
     "basin_rbf",
+    "climber",
 }
 
 

@@ -50,6 +50,7 @@ from typing import Any
 
 from eigengait.papers.book.basin_rbf import basin_rbf_repro
 from eigengait.papers.book.capture_margins import capture_margins_repro
+from eigengait.papers.book.climber import climber_repro
 from eigengait.papers.book.compass_gait import compass_gait, compass_gait_basin
 from eigengait.papers.book.flipflop import flipflop_stability
 from eigengait.papers.book.multiple_shooting import nmpc_rti, ocp_tutorial
@@ -302,6 +303,14 @@ REPRODUCTIONS: tuple[Reproduction, ...] = (
         "Giesl and Wagner, Fast Motions 2006",
         ("knee_muscle",),
         basin_rbf_repro,
+        seed="book",
+    ),
+    Reproduction(
+        "climber",
+        "Spring-assisted climber: fastest stride over the gear ratio, Table 1 cases A-G",
+        "Clark and Koditschek, Fast Motions 2006",
+        ("climber",),
+        climber_repro,
         seed="book",
     ),
 )

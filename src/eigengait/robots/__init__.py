@@ -35,6 +35,7 @@ _REGISTRY: dict[str, str] = {
     "flipflop": "eigengait.robots.flipflop",
     "lip": "eigengait.robots.lip",
     "knee_muscle": "eigengait.robots.knee_muscle",
+    "climber": "eigengait.robots.climber",
 }
 
 
