@@ -33,6 +33,10 @@ failing reproduction is recorded with its error and the demo goes on.
 * ``ocp_periodic_slip``: an energy-optimal periodic gait, replayed, with its multipliers;
 * ``flipflop_stability``: the flip-flop robot of spec B5: periodic OCP, closure of the
   period, monodromy spectral radius before and after stability optimisation (spec M3);
+* ``basin_rbf``: Giesl and Wagner's knee (Table 1: Floquet exponents, Borg bounds) and the
+  RBF Lyapunov basin estimate (:mod:`eigengait.papers.book.basin_rbf`);
+* ``climber``: Clark and Koditschek's spring-assisted climber, Table 1 cases A-G
+  (:mod:`eigengait.papers.book.climber`);
 * ``oja_jumping``: the jumping-leg optimal reference of Stratmann et al. 2017, Fig. 1
   (demo size: 1 jump). The paper's size, Figs. 1-2 (8 jumps, the 18-value fixed-alpha
   sweep, alpha(t), the event-exact replay; about 15 CPU minutes), is not part of the demo:
