@@ -161,8 +161,11 @@ def climber_repro(out: Path) -> tuple[Rows, Figures]:
         )
         cause = (
             "the chapter does not print its stride-period rule, how 'trajectory refinement' "
-            "shapes the force, nor the spring loading during swing; our reading (module "
-            "docstring) gives this value"
+            "shapes the force, nor the spring loading during swing; in our reading (module "
+            "docstring) the stance always limits the period and the swing bound of eq. 4 "
+            "never binds, while the chapter's optimum (point B of Fig. 5) is where the "
+            "swing limit takes over: its swing reset is slower than G 2R / x'_nl (Fig. 3: "
+            "the swing path is about twice the stance)"
         )
         for what, ours, unit in (
             ("frequency", s.frequency, "Hz"),
