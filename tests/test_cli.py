@@ -454,6 +454,8 @@ ROW_BY_ROW = {
     "modal_jumping": "tests/test_control_modal_jumping_figs.py (slow)",
     "eigenmanifold_trotting": "tests/test_papers_quadruped.py",
     "mujoco_trotting": "tests/test_papers_quadruped.py (slow)",
+    "basin_rbf": "tests/test_papers_basin_rbf.py (slow)",
+    "climber": "tests/test_papers_climber.py (slow)",
 }
 
 # reproductions that take more than about 10 s at demo size: their ledger checks run in
@@ -467,6 +469,8 @@ LONG = {
     "eigenmanifold_trotting",
     "slip_stability_map",
     "mujoco_trotting",  # minutes of MuJoCo closed loops (tests/test_papers_quadruped.py)
+    "basin_rbf",
+    "climber",
 }
 
 

@@ -37,6 +37,10 @@ failing reproduction is recorded with its error and the demo goes on.
   of Fig. 3c, the family of Fig. 3b, Newton's fallback at c = 0.1-0.3);
 * ``flipflop_stability``: the flip-flop robot of spec B5: periodic OCP, closure of the
   period, monodromy spectral radius before and after stability optimisation (spec M3);
+* ``basin_rbf``: Giesl and Wagner's knee (Table 1: Floquet exponents, Borg bounds) and the
+  RBF Lyapunov basin estimate (:mod:`eigengait.papers.book.basin_rbf`);
+* ``climber``: Clark and Koditschek's spring-assisted climber, Table 1 cases A-G
+  (:mod:`eigengait.papers.book.climber`);
 * ``oja_jumping``: the jumping-leg optimal reference of Stratmann et al. 2017, Fig. 1
   (demo size: 1 jump). The paper's size, Figs. 1-2 (8 jumps, the 18-value fixed-alpha
   sweep, alpha(t), the event-exact replay; about 15 CPU minutes), is not part of the demo:
@@ -52,7 +56,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from eigengait.papers.book.basin_rbf import basin_rbf_repro
 from eigengait.papers.book.capture_margins import capture_margins_repro
+from eigengait.papers.book.climber import climber_repro
 from eigengait.papers.book.cockroach_feedback import schmitt_c_sweep
 from eigengait.papers.book.compass_gait import compass_gait, compass_gait_basin
 from eigengait.papers.book.flipflop import flipflop_stability
@@ -324,6 +330,22 @@ REPRODUCTIONS: tuple[Reproduction, ...] = (
         ("lip",),
         capture_margins_repro,
         cheap=False,
+        seed="book",
+    ),
+    Reproduction(
+        "basin_rbf",
+        "Knee Floquet exponents and Borg bounds (Table 1); RBF Lyapunov basin estimate",
+        "Giesl and Wagner, Fast Motions 2006",
+        ("knee_muscle",),
+        basin_rbf_repro,
+        seed="book",
+    ),
+    Reproduction(
+        "climber",
+        "Spring-assisted climber: fastest stride over the gear ratio, Table 1 cases A-G",
+        "Clark and Koditschek, Fast Motions 2006",
+        ("climber",),
+        climber_repro,
         seed="book",
     ),
 )
