@@ -54,3 +54,21 @@ def central_difference(fun, x: np.ndarray, h: float) -> np.ndarray:
         f = [np.asarray(fun(x + k * e), dtype=float) for k in (2, 1, -1, -2)]
         cols.append((-f[0] + 8 * f[1] - 8 * f[2] + f[3]) / (12 * e[i]))
     return np.array(cols).T
+
+
+#: a three-point study file: one SLIP stride from the apex per leg stiffness
+SLIP_APEX_STUDY = """
+[study]
+name = "t"
+[model]
+name = "slip"
+[parameters]
+m = 80.0
+[vary.k]
+range = [10e3, 20e3]
+n = 3
+[analysis]
+kind = "simulate"
+init = { y = 1.0, vx = 5.0, vy = 0.0 }
+until = "apex"
+"""

@@ -17,22 +17,9 @@ from eigengait.studies import (
     run_study,
 )
 from eigengait.studies.edit import with_values
+from helpers import SLIP_APEX_STUDY
 
-BASE = """
-[study]
-name = "t"
-[model]
-name = "slip"
-[parameters]
-m = 80.0
-[vary.k]
-range = [10e3, 20e3]
-n = 3
-[analysis]
-kind = "simulate"
-init = { y = 1.0, vx = 5.0, vy = 0.0 }
-until = "apex"
-"""
+BASE = SLIP_APEX_STUDY
 
 
 def edited(old: str, new: str) -> str:

@@ -22,7 +22,7 @@ import argparse
 import json
 from pathlib import Path
 
-from eigengait.cli.common import count_arg, out_file
+from eigengait.cli.common import count_arg, out_file, parse_number
 from eigengait.serialize import jsonable
 
 
@@ -57,24 +57,19 @@ def _range(text: str) -> tuple[float, float]:
     from eigengait.cli.common import UsageError
 
     parts = text.split(":")
-    try:
-        lo, hi = (float(v) for v in parts)
-    except ValueError:
-        raise UsageError(f"--energy must be A:B with numbers, got {text!r}") from None
+    if len(parts) != 2:
+        raise UsageError(f"--energy must be A:B with numbers, got {text!r}")
+    lo, hi = (parse_number(v, f"--energy {text!r}: A and B each") for v in parts)
     if not lo <= hi:
         raise UsageError(f"--energy must have A <= B, got {text!r}")
     return lo, hi
 
 
 def _direction(text: str | None):
-    from eigengait.cli.common import UsageError
 
     if text is None:
         return None
-    try:
-        return [float(v) for v in text.split(",")]
-    except ValueError:
-        raise UsageError(f"--direction must be comma-separated numbers, got {text!r}") from None
+    return [parse_number(v, f"--direction {text!r}: each entry") for v in text.split(",")]
 
 
 def cmd_manifold(args: argparse.Namespace) -> tuple[dict, str]:

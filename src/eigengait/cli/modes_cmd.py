@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from eigengait.cli.common import count_arg, number_arg, out_file
+from eigengait.cli.common import count_arg, number_arg, out_file, parse_number
 
 _PLOT_EXT = (".png", ".svg", ".pdf")
 
@@ -33,11 +33,8 @@ def _vector(text: str | None, flag: str) -> np.ndarray | None:
 
     if text is None:
         return None
-    try:
-        vals = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise UsageError(f"{flag}: expected comma-separated numbers, got {text!r}") from None
-    if not vals or not np.all(np.isfinite(vals)):
+    vals = [parse_number(v, f"{flag} {text!r}: each entry") for v in text.split(",") if v.strip()]
+    if not vals:
         raise UsageError(f"{flag}: expected finite comma-separated numbers, got {text!r}")
     return np.array(vals)
 
@@ -68,15 +65,11 @@ def _bounds(texts: list[str] | None) -> dict[str, tuple[float | None, float | No
             lo, colon, hi = rng.partition(":")
             if not sep or not colon or not name.strip():
                 raise UsageError(f"--bounds: expected name=lower:upper, got {item!r}")
-            try:
-                out[name.strip()] = (
-                    float(lo) if lo.strip() else None,
-                    float(hi) if hi.strip() else None,
-                )
-            except ValueError:
-                raise UsageError(
-                    f"--bounds: bounds of {name!r} must be numbers, got {rng!r}"
-                ) from None
+            what = f"--bounds: a bound of {name.strip()!r}"
+            out[name.strip()] = (
+                parse_number(lo, what) if lo.strip() else None,
+                parse_number(hi, what) if hi.strip() else None,
+            )
     return out
 
 

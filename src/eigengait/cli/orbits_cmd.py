@@ -29,9 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
-from eigengait.cli.common import count_arg, number_arg, out_file
+from eigengait.cli.common import count_arg, number_arg, out_file, parse_integer, parse_number
 
 _DATA_EXT = (".json", ".npz")
+MAX_AXIS = 10_000  # points per axis of --x/--y
+MAX_GRID = 1_000_000  # points of a stability map or basin (the study limit too)
 
 
 def register(subparsers) -> None:
@@ -305,18 +307,26 @@ def _axis(flag: str, text: str, *, need_n: bool = True):
     if not sep or not name.strip() or len(parts) != (3 if need_n else 2):
         form = "NAME=A:B:N" if need_n else "A:B"
         raise UsageError(f"{flag}: expected {form}, got {text!r}")
-    try:
-        a, b = float(parts[0]), float(parts[1])
-        n = int(parts[2]) if need_n else 0
-    except ValueError:
-        raise UsageError(
-            f"{flag}: A and B must be numbers and N an integer, got {text!r}"
-        ) from None
-    if not (math.isfinite(a) and math.isfinite(b)) or a == b:
-        raise UsageError(f"{flag}: A and B must be finite and different, got {text!r}")
-    if need_n and n < 1:
-        raise UsageError(f"{flag}: N must be >= 1, got {n}")
+    a, b = (parse_number(v, f"{flag} {text!r}: A and B each") for v in parts[:2])
+    n = parse_integer(parts[2], f"{flag} {text!r}: N") if need_n else 0
+    if a == b:
+        raise UsageError(f"{flag}: A and B must be different, got {text!r}")
+    if need_n and not 1 <= n <= MAX_AXIS:
+        raise UsageError(f"{flag}: N must be from 1 to {MAX_AXIS}, got {n}")
     return name.strip(), np.linspace(a, b, n) if need_n else (a, b)
+
+
+def _grid(args) -> tuple:
+    """The ``--x`` and ``--y`` axes, at most :data:`MAX_GRID` points together."""
+    from eigengait.cli.common import UsageError
+
+    xa, ya = _axis("--x", args.x), _axis("--y", args.y)
+    if xa[1].size * ya[1].size > MAX_GRID:
+        raise UsageError(
+            f"--x/--y: {xa[1].size} x {ya[1].size} points exceed the limit of {MAX_GRID:,}"
+            " (run a study for bigger campaigns, see docs/studies.md)"
+        )
+    return xa, ya
 
 
 # -- commands ---------------------------------------------------------------------------------
@@ -442,7 +452,7 @@ def cmd_stability_map(args: argparse.Namespace) -> tuple[dict, str]:
 
     _check_file("--out", args.out, _DATA_EXT)
     _check_file("--plot", args.plot, (".png", ".svg", ".pdf"))
-    xa, ya = _axis("--x", args.x), _axis("--y", args.y)
+    xa, ya = _grid(args)
     system, pmap, fix, free = _setup_map(args, compile=args.compile)
     if free:
         from eigengait.cli.common import UsageError
@@ -497,7 +507,7 @@ def cmd_basin(args: argparse.Namespace) -> tuple[dict, str]:
 
     _check_file("--out", args.out, _DATA_EXT)
     _check_file("--plot", args.plot, (".png", ".svg", ".pdf"))
-    xa, ya = _axis("--x", args.x), _axis("--y", args.y)
+    xa, ya = _grid(args)
     system, pmap, fix, free = _setup_map(args, compile=args.compile)
     fp = find_fixed_point(pmap, free=free, fix=fix, options=_newton_options(args))
     basin = basin_of_attraction(
