@@ -118,9 +118,10 @@ def test_replace_refuses_a_directory_another_driver_holds_and_deletes_nothing(tm
 
 
 def test_replace_races_a_running_driver_in_another_process(tmp_path, reference):
+    other = parse_study(STUDY.replace('name = "strides"', 'name = "other"'))
     proc, root = start_driver(tmp_path, "--executor", "local", slow=0.3)
     try:
-        other = parse_study(STUDY.replace('name = "strides"', 'name = "other"'))
+        assert proc.poll() is None  # the driver still runs (11 points of 0.3 s to go)
         with pytest.raises(StudyError, match="in use"):
             run_study(other, root, executor="local", progress=False, replace=True)
         _, err = proc.communicate(timeout=180)

@@ -69,7 +69,10 @@ def _direction(text: str | None):
 
     if text is None:
         return None
-    return [parse_number(v, f"--direction {text!r}: each entry") for v in text.split(",")]
+    return [
+        parse_number(v, f"--direction (comma-separated numbers) {text!r}: each entry")
+        for v in text.split(",")
+    ]
 
 
 def cmd_manifold(args: argparse.Namespace) -> tuple[dict, str]:

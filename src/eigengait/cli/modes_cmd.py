@@ -33,7 +33,11 @@ def _vector(text: str | None, flag: str) -> np.ndarray | None:
 
     if text is None:
         return None
-    vals = [parse_number(v, f"{flag} {text!r}: each entry") for v in text.split(",") if v.strip()]
+    vals = [
+        parse_number(v, f"{flag} (comma-separated numbers) {text!r}: each entry")
+        for v in text.split(",")
+        if v.strip()
+    ]
     if not vals:
         raise UsageError(f"{flag}: expected finite comma-separated numbers, got {text!r}")
     return np.array(vals)

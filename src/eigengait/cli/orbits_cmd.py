@@ -310,7 +310,7 @@ def _axis(flag: str, text: str, *, need_n: bool = True):
     a, b = (parse_number(v, f"{flag} {text!r}: A and B each") for v in parts[:2])
     n = parse_integer(parts[2], f"{flag} {text!r}: N") if need_n else 0
     if a == b:
-        raise UsageError(f"{flag}: A and B must be different, got {text!r}")
+        raise UsageError(f"{flag}: A and B must be finite and different, got {text!r}")
     if need_n and not 1 <= n <= MAX_AXIS:
         raise UsageError(f"{flag}: N must be from 1 to {MAX_AXIS}, got {n}")
     return name.strip(), np.linspace(a, b, n) if need_n else (a, b)
