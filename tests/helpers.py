@@ -70,3 +70,21 @@ def compass_map(**kwargs):
         t_max=8.0,
         **kwargs,
     )
+
+
+#: a three-point study file: one SLIP stride from the apex per leg stiffness
+SLIP_APEX_STUDY = """
+[study]
+name = "t"
+[model]
+name = "slip"
+[parameters]
+m = 80.0
+[vary.k]
+range = [10e3, 20e3]
+n = 3
+[analysis]
+kind = "simulate"
+init = { y = 1.0, vx = 5.0, vy = 0.0 }
+until = "apex"
+"""
