@@ -211,19 +211,31 @@ def build() -> HybridSystem:
     )
     x_b, y_b, phi_b, phi_l, phi_a = q_syms
     q, qd = ca.vertcat(*q_syms), ca.vertcat(*qd_syms)
-    m_b = b.parameter("m_b", 2.0, unit="kg", doc="trunk mass")
-    Th_b = b.parameter("Theta_b", 1.0, unit="kg m^2", doc="trunk inertia")
-    m_l = b.parameter("m_l", 0.848, unit="kg", doc="limb mass (leg = arm, ASSUMED)")
-    Th_l = b.parameter("Theta_l", 0.0174, unit="kg m^2", doc="limb central inertia")
-    d = b.parameter("d", 0.24, unit="m", doc="hinge to limb centre of mass (ASSUMED)")
-    l0 = b.parameter("l0", 0.5, unit="m", doc="limb rest length (hinge to tip)")
-    k_t = b.parameter("k_tors", 10.07, unit="Nm/rad", doc="torsional hinge spring")
+    m_b = b.parameter("m_b", 2.0, unit="kg", doc="trunk mass", domain="positive")
+    Th_b = b.parameter("Theta_b", 1.0, unit="kg m^2", doc="trunk inertia", domain="positive")
+    m_l = b.parameter(
+        "m_l", 0.848, unit="kg", doc="limb mass (leg = arm, ASSUMED)", domain="nonnegative"
+    )
+    Th_l = b.parameter(
+        "Theta_l", 0.0174, unit="kg m^2", doc="limb central inertia", domain="nonnegative"
+    )
+    d = b.parameter(
+        "d", 0.24, unit="m", doc="hinge to limb centre of mass (ASSUMED)", domain="nonnegative"
+    )
+    l0 = b.parameter("l0", 0.5, unit="m", doc="limb rest length (hinge to tip)", domain="positive")
+    k_t = b.parameter(
+        "k_tors", 10.07, unit="Nm/rad", doc="torsional hinge spring", domain="nonnegative"
+    )
     dphi = b.parameter("dphi", 0.969, unit="rad", doc="torsional spring rest offset")
-    b_t = b.parameter("b_tors", 7.41, unit="Nms/rad", doc="torsional hinge damper")
-    k = b.parameter("k", 701.1, unit="N/m", doc="series-elastic leg spring")
-    c = b.parameter("b", 23.16, unit="Ns/m", doc="leg damper")
-    g = b.parameter("g", 9.81, unit="m/s^2", doc="gravitational acceleration")
-    T_ff = b.parameter("T_ff", 0.3, unit="s", doc="time unit of the feed-forward polynomials")
+    b_t = b.parameter(
+        "b_tors", 7.41, unit="Nms/rad", doc="torsional hinge damper", domain="nonnegative"
+    )
+    k = b.parameter("k", 701.1, unit="N/m", doc="series-elastic leg spring", domain="nonnegative")
+    c = b.parameter("b", 23.16, unit="Ns/m", doc="leg damper", domain="nonnegative")
+    g = b.parameter("g", 9.81, unit="m/s^2", doc="gravitational acceleration", domain="nonnegative")
+    T_ff = b.parameter(
+        "T_ff", 0.3, unit="s", doc="time unit of the feed-forward polynomials", domain="positive"
+    )
     coef = {
         pre: [
             b.parameter(
@@ -321,7 +333,13 @@ def build() -> HybridSystem:
     b.transition("fall", "flight", None, guard=y_b, direction="falling")
     b.transition("stumble", "stance", None, guard=arm_tip[1], direction="falling")
     # the leg tip scuffing the ground by less than ``scuff`` right after liftoff is ignored
-    scuff = b.parameter("scuff", 0.002, unit="m", doc="ignored leg-tip dip in flight (ASSUMED)")
+    scuff = b.parameter(
+        "scuff",
+        0.002,
+        unit="m",
+        doc="ignored leg-tip dip in flight (ASSUMED)",
+        domain="nonnegative",
+    )
     b.transition("stumble", "flight", None, guard=points["leg_tip"][1] + scuff, direction="falling")
     for name, pt in points.items():
         b.output(f"{name}_x", pt[0])

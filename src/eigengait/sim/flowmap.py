@@ -29,8 +29,8 @@ import numpy as np
 from eigengait.errors import ModelError, SimulationError
 from eigengait.model.hybrid import HybridSystem
 from eigengait.sim.codegen import compile_function
+from eigengait.sim.run import DEFAULT_T_MAX
 from eigengait.sim.segment import QuietEventNotice, SimOptions, build_segment
-from eigengait.sim.simulate import DEFAULT_T_MAX
 
 
 @dataclass(frozen=True)
@@ -101,10 +101,13 @@ class FlowMap:
         self.function = compile_function(self.symbolic) if compile else self.symbolic
 
     # -- construction ------------------------------------------------------------------
-    def _build(self) -> ca.Function:
+    def _build(self, *, variational: bool = False) -> ca.Function:
         sys, opts = self.system, self.options
         nx, nm = sys.nx, len(sys.modes)
-        segs = [build_segment(sys, m, opts, self.horizon) for m in sys.mode_names]
+        segs = [
+            build_segment(sys, m, opts, self.horizon, variational=variational)
+            for m in sys.mode_names
+        ]
         xs, ps, us = ca.MX.sym("x", nx), ca.MX.sym("p", sys.np), ca.MX.sym("u", sys.nu)
         ts, Hs = ca.MX.sym("t0"), ca.MX.sym("H")
         done = ca.Function("done", [xs, ps, us, ts, Hs], [xs, 0, -2])
@@ -149,8 +152,10 @@ class FlowMap:
 
     @functools.cached_property
     def jacobian_function(self) -> ca.Function:
-        """``(x0, p, u) -> (xf, tf, dxf_dx0, dxf_dp, dtf_dx0, dtf_dp, reached)``."""
-        f = self.symbolic
+        """``(x0, p, u) -> (xf, tf, dxf_dx0, dxf_dp, dtf_dx0, dtf_dp, reached)``; with
+        ``SimOptions.sensitivity_control`` the integrators carry the variational
+        equations, so the step control keeps the derivatives accurate."""
+        f = self._build(variational=True) if self.options.sensitivity_control else self.symbolic
         x0, p, u = f.mx_in()
         out = f(x0, p, u)
         y = ca.vertcat(out[0], out[1])
@@ -175,6 +180,7 @@ class FlowMap:
                 raise ModelError(f"{name} must have {size} entries, got {vec.size}")
             if not np.all(np.isfinite(vec)):
                 raise ModelError(f"{name} contains NaN or infinite values")
+        sys.check_parameters(p, allow_unphysical=self.options.allow_unphysical)
         return x0, p, u
 
     def _check(self, reached: bool, throw: bool) -> None:
@@ -234,6 +240,8 @@ class FlowMap:
         for name, arr in (("X0", X0), ("P", P), ("U", U)):
             if not np.all(np.isfinite(arr)):
                 raise ModelError(f"{name} contains NaN or infinite values")
+        for row in np.unique(P, axis=0):
+            sys.check_parameters(row, allow_unphysical=self.options.allow_unphysical)
         out = self.batched(n)(X0.T, P.T, U.T)
         XF = np.array(out[0], dtype=float).T
         TF = np.array(out[1], dtype=float).ravel()
