@@ -192,7 +192,17 @@ def _integrator_options(opts: SimOptions, horizon: float | None = None) -> dict:
 
 
 MISSED = -3  # event code: a guard was found beyond zero at one of its minima (re-run)
-VARIATION = 1e-3  # size of the neighbouring motion that drives the sensitivity step control
+SENSITIVITY_RTOL = 1e-8  # relative accuracy the step control aims at for sensitivities
+
+
+def variation(opts: SimOptions) -> float:
+    """Size of the neighbouring motion of the sensitivity step control: its error is held
+    to about ``atol``, so a size ``atol / SENSITIVITY_RTOL`` holds the sensitivities to
+    ``SENSITIVITY_RTOL`` relative (kept within ``[1e-6, 1e-2]``, small enough to stay
+    linear, large enough to matter)."""
+    return min(1e-2, max(1e-6, opts.atol / SENSITIVITY_RTOL))
+
+
 RETRIES = 2  # re-runs of a segment up to the minimum where a missed crossing was seen
 
 
@@ -214,8 +224,8 @@ def build_segment(
     mode's guards at the end (for the domain check).
 
     The variational state ``v`` is the difference to a neighbouring motion, started
-    :data:`VARIATION` away along a fixed generic direction of the state, with the
-    parameters scaled by ``1 + VARIATION``: ``v' = f(x + v, p (1 + VARIATION)) - f(x, p)``,
+    :func:`variation` away along a fixed generic direction of the state, with the
+    parameters scaled by ``1 + variation``: ``v' = f(x + v, p (1 + variation)) - f(x, p)``,
     the variational equations to first order. Under the error control (``atol +
     rtol |v|``) it makes the steps resolve the sensitivities as well (a step small enough
     for a generic direction is small enough for the others), at the cost of ``nx`` states
@@ -231,7 +241,7 @@ def build_segment(
     if variational:  # a neighbouring motion along one generic direction (see docstring)
         v = ca.SX.sym("v", nx)
         f_near = ca.substitute(
-            [f], [system.x, system.p], [system.x + v, system.p * (1 + VARIATION)]
+            [f], [system.x, system.p], [system.x + v, system.p * (1 + variation(opts))]
         )[0]
         states.append(v)
         rates.append(f_near - f)
@@ -264,7 +274,7 @@ def build_segment(
         first = ca.fmin(Hm, ca.mmin(guards.lift_time(g0, gd0, gdd0, opts.arm_threshold, eps)))
     else:
         arm0, now, first = ca.MX(0, 1), ca.MX(0, 1), Hm
-    extra = [VARIATION * ca.DM.ones(nx) / nx**0.5] if variational else []
+    extra = [variation(opts) * ca.DM.ones(nx) / nx**0.5] if variational else []
     # two calls: up to where a guard that starts on the boundary is clearly off it, then
     # the rest (CasADi's first step from a zero indicator could step over a short return)
     xf = F(x0=ca.vertcat(x0, 0, 1, -1, arm0, *extra), p=ca.vertcat(p, u, t0m, first))["xf"]
