@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import math
 import sys
 from dataclasses import dataclass
 from typing import Literal
@@ -271,7 +272,10 @@ def build_segment(
     if own:
         g0, gd0, gdd0 = guards.function(system)(x0, p, u, t0m, 0)
         arm0, now = guards.entry(g0, gd0, gdd0, opts.arm_threshold, eps)
-        first = ca.fmin(Hm, ca.mmin(guards.lift_time(g0, gd0, gdd0, opts.arm_threshold, eps)))
+        # rounded down to H / 2^k, so the split (and with it the steps) does not move
+        # with the state: the flow map stays smooth for Newton's method
+        ratio = ca.fmin(1.0, ca.mmin(guards.lift_time(g0, gd0, gdd0, opts.arm_threshold, eps)) / Hm)
+        first = Hm * 2 ** (-ca.ceil(-ca.log(ratio) / math.log(2.0)))
     else:
         arm0, now, first = ca.MX(0, 1), ca.MX(0, 1), Hm
     extra = [variation(opts) * ca.DM.ones(nx) / nx**0.5] if variational else []
