@@ -1,7 +1,7 @@
-"""The flip-flop robot of spec B5 (robots/flipflop.py): coordinate readings against the spec's
-initial values, the mass matrix, the contact constraint, the smooth liftoff, the touchdown
-impact and the leg/arm swap symmetry. (The zoo-wide scipy, energy and sensitivity checks
-run in test_sim_zoo.py.)"""
+"""The flip-flop robot of Mombaur's chapter (robots/flipflop.py): the printed initial values
+as a post-touchdown state, the mass matrix of eq. (1), the contact DAE (5)-(8) with its
+liftoff (9), the touchdown impact (13)-(18) with the leg/arm swap, and the swap symmetry.
+(The zoo-wide scipy, energy and sensitivity checks run in test_sim_zoo.py.)"""
 
 from __future__ import annotations
 
@@ -19,6 +19,7 @@ from eigengait.sim import SimOptions, simulate
 ZOO = robots.module("flipflop")
 SPEC = ZOO.SPEC_STATE
 OPTS = SimOptions(rtol=1e-11, atol=1e-11, dense_dt=0.002)
+P = {"m_b": 2.0, "Theta_b": 1.0, "m_l": 0.848, "Theta_l": 0.0174, "d": 0.24, "l0": 0.5}
 
 
 @pytest.fixture(scope="module")
@@ -32,130 +33,104 @@ def _value(system, name, x, mode=None, params=None):
 
 
 def _at_event(tr, time, mode):
-    """The sample of a trajectory at an event time in ``mode`` (before or after it)."""
     idx = [i for i in np.flatnonzero(tr.t == time) if tr.mode[i] == mode]
     assert idx, f"no sample in {mode} at t = {time}"
     return tr.x[idx[0]]
 
 
-def _tip_velocity(system, limb, mode, x):
-    """Velocity of a limb tip, d/dt of the tip outputs along the flow of ``mode``."""
-    tip = ca.vertcat(system.outputs[f"{limb}_tip_x"], system.outputs[f"{limb}_tip_z"])
-    vel = ca.jacobian(tip, system.x) @ system.modes[mode].flow
-    fn = ca.Function("v", [system.t, system.x, system.p, system.u], [vel])
-    return np.array(fn(0.0, x, system.parameter_vector(), system.input_vector())).ravel()
-
-
-def test_registered_with_spec_parameters(system):
-    assert "flipflop" in robots.names()
+def test_registered_with_the_chapters_parameters(system):
     p = dict(zip(system.parameter_names, system.parameter_vector(), strict=True))
-    for name, ref in ZOO.REFERENCE.items():
-        if isinstance(ref["value"], float) and name in p:
-            assert p[name] == ref["value"]
-    assert system.state_names[:5] == ("x_b", "y_b", "phi_b", "phi_l", "phi_a")
+    for name, text, _ in ZOO.PARAMETERS:
+        assert p[name] == float(text)
+    assert system.state_names == (*ZOO.Q_NAMES, *ZOO.QD_NAMES, "tau")
 
 
-def test_spec_initial_values_are_a_post_touchdown_state(system):
-    """The coordinate reading of the module docstring: at the spec's initial values the leg
-    tip is on the ground (0.5 cos 0.5 = 0.4388 vs y_b = 0.439) and has no velocity across
-    the leg (the touchdown impact removed it); it still compresses along the leg."""
+def test_printed_initial_values_are_just_after_a_touchdown(system):
+    """Leg length y_b / cos(phi_l) = l0 (eq. (2); the spring at rest, u_SEA = 0) and the
+    no-slip condition (5), both to the printed digits."""
     x = system.state_vector(SPEC)
-    assert abs(_value(system, "leg_tip_z", x)) < 3e-4
-    v = _tip_velocity(system, "leg", "flight", x)  # flight flow: the unconstrained tip
-    phi = SPEC["phi_l"]
-    across = v @ np.array([math.cos(phi), math.sin(phi)])
-    assert abs(across) < 5e-3
-    along = np.array([SPEC["xd_b"], SPEC["yd_b"]]) @ np.array([-math.sin(phi), math.cos(phi)])
-    assert along == pytest.approx(-4.11, abs=0.01)  # hinge approaching the tip: compression
-    # the relative limb rates are small (absolute angles), the arm sits near its spring rest
-    assert abs(SPEC["phid_l"] - SPEC["phid_b"]) < 1.1
-    rel_a = _value(system, "rel_a", x)
-    assert rel_a - 0.969 == pytest.approx(-0.04, abs=0.01)
+    assert _value(system, "leg_length", x, "stance") == pytest.approx(0.5, abs=5e-4)
+    assert abs(_value(system, "slip", x, "stance")) < 5e-3  # (5) with 3-4 printed digits
 
 
-def test_mass_matrix_against_hand_derivation(system):
-    mech = system.mechanics
-    fn = ca.Function("M", [system.x, system.p], [mech.mass_matrix])
+def test_mass_matrix_is_eq_1(system):
+    fn = ca.Function("M", [system.x, system.p], [system.mechanics.mass_matrix])
     x = system.state_vector(SPEC)
     M = np.array(fn(x, system.parameter_vector()))
-    m_b, m_l, d, Th_b, Th_l = 2.0, 0.848, 0.24, 1.0, 0.0174
-    assert M[0, 0] == pytest.approx(m_b + 2 * m_l)
-    assert M[2, 2] == pytest.approx(Th_b)
-    assert M[3, 3] == pytest.approx(Th_l + m_l * d**2)
-    # coupling of the hinge's x motion and the leg rotation: m_l d cos(phi_l)
-    assert M[0, 3] == pytest.approx(m_l * d * math.cos(SPEC["phi_l"]))
-    assert M[3, 4] == pytest.approx(0.0)
-    assert np.allclose(M, M.T)
-    assert np.linalg.eigvalsh(M).min() > 0
+    m = P["m_b"] + 2 * P["m_l"]
+    md = P["m_l"] * P["d"]
+    cl, sl, ca_, sa = (f(SPEC[n]) for n in ("phi_l", "phi_a") for f in (math.cos, math.sin))
+    J = P["Theta_l"] + P["m_l"] * P["d"] ** 2
+    expected = np.array(
+        [
+            [m, 0, 0, md * cl, md * ca_],
+            [0, m, 0, md * sl, md * sa],
+            [0, 0, P["Theta_b"], 0, 0],
+            [md * cl, md * sl, 0, J, 0],
+            [md * ca_, md * sa, 0, 0, J],
+        ]
+    )
+    assert np.allclose(M, expected, atol=1e-12)
 
 
-def test_contact_holds_the_tip_and_lifts_off_smoothly(system):
-    # start from a touchdown of the simulation (the spec's rounded values leave the tip
-    # with 3 mm/s across the leg, which the index-1 contact keeps as a slow drift)
-    x_td = simulate(system, SPEC, mode="stance", until="touchdown", t_max=1.0).final_state
-    tr = simulate(system, x_td, mode="stance", t_final=0.25, options=OPTS)
-    assert [e.name for e in tr.events][:1] == ["liftoff"]
+def test_contact_keeps_the_tip_still_and_lifts_off_at_the_spring_rest_length(system):
+    x0 = system.state_vector(SPEC)
+    tr = simulate(system, x0, mode="stance", t_final=0.3, options=OPTS)
+    assert tr.events[0].name == "liftoff"
     t_lo = tr.events[0].time
     inside = (tr.t < t_lo) & np.array([m == "stance" for m in tr.mode])
-    slip, tip_z = tr.output("slip")[inside], tr.output("leg_tip_z")[inside]
-    assert np.abs(slip).max() < 1e-8
-    assert np.abs(tip_z - tip_z[0]).max() < 1e-8
-    assert tr.output("F_s")[inside].min() > 0  # the spring pushes throughout
-    # smooth liftoff: the tip is at rest in contact and leaves with zero velocity
-    x_lo = _at_event(tr, t_lo, "flight")
-    v = _tip_velocity(system, "leg", "flight", x_lo)
-    assert np.abs(v).max() < 1e-6
+    slip = tr.output("slip")[inside]  # the index-1 DAE keeps the printed residual of (5)
+    assert np.abs(slip - slip[0]).max() < 1e-8
+    tip = tr.output("leg_tip_x")[inside]
+    assert np.abs(tip - tip[0] - slip[0] * (tr.t[inside] - tr.t[0])).max() < 1e-8
+    x_lo = _at_event(tr, t_lo, "stance")
+    assert _value(system, "F_k", x_lo, "stance") == pytest.approx(0.0, abs=1e-6)  # eq. (9)
+    # (the condition yd_b > 0 of eq. (10) is the OCP's constraint: this passive contact,
+    # controls off, ends with the hinge still descending)
 
 
-def test_touchdown_impact_and_swap(system):
-    """The arm's touchdown: angular momentum about the contact point and momentum along
-    the arm are conserved, the new leg (the old arm) has no transverse tip velocity, the
-    trunk angle turns by pi and the limbs swap."""
+def _momenta(xs):
+    """The quantities the chapter's impact conserves, with the arm as the new contact."""
+    x_b, y_b, _phi_b, phi_l, phi_a = (xs[n] for n in ZOO.Q_NAMES)
+    v = np.array([xs[n] for n in ZOO.QD_NAMES])
+    m_b, m_l, d, l0, Tb, Tl = (P[n] for n in ("m_b", "m_l", "d", "l0", "Theta_b", "Theta_l"))
+    xc, yc = x_b + l0 * math.sin(phi_a), y_b - l0 * math.cos(phi_a)
+    H = Tb * v[2] - m_b * (y_b - yc) * v[0] + m_b * (x_b - xc) * v[1]
+    for j, phi in ((3, phi_l), (4, phi_a)):
+        X, Y = x_b + d * math.sin(phi), y_b - d * math.cos(phi)
+        Xd, Yd = v[0] + d * math.cos(phi) * v[j], v[1] + d * math.sin(phi) * v[j]
+        H += Tl * v[j] - m_l * (Y - yc) * Xd + m_l * (X - xc) * Yd
+    m = m_b + 2 * m_l
+    along = m * (v[0] * math.sin(phi_a) - v[1] * math.cos(phi_a))
+    return np.array([v[2], v[3], H, along])
+
+
+def test_touchdown_impact_conserves_the_chapters_momenta_and_swaps(system):
+    """Eqs. (13)-(18): trunk and swing-leg rates, angular momentum about the contact point
+    and the momentum along the arm kept; the new contact does not slide; then the
+    relabelling of eq. (19)."""
     tr = simulate(system, SPEC, mode="stance", until="touchdown", t_max=1.0, options=OPTS)
     ev = tr.events[-1]
-    assert ev.name == "touchdown"
-    x_minus, x_plus = _at_event(tr, ev.time, "flight"), tr.final_state
     names = system.state_names
-    xm, xp = dict(zip(names, x_minus, strict=True)), dict(zip(names, x_plus, strict=True))
+    xm = dict(zip(names, _at_event(tr, ev.time, "flight"), strict=True))
+    xp = dict(zip(names, tr.final_state, strict=True))
     assert xp["phi_b"] == pytest.approx(xm["phi_b"] + math.pi)
     assert xp["phi_l"] == pytest.approx(xm["phi_a"])
     assert xp["phi_a"] == pytest.approx(xm["phi_l"] + 2 * math.pi)
-    assert abs(_value(system, "leg_tip_z", x_plus)) < 1e-9
-
-    # momenta of the whole robot about the contact point c (the impulse acts there)
-    mech = system.mechanics
-    fn = ca.Function("M", [system.x, system.p], [mech.mass_matrix])
-    p = system.parameter_vector()
-    c = np.array([xp["x_foot"], 0.0])
-
-    def momenta(xs, swap):
-        q = [xs[n] for n in ("x_b", "y_b", "phi_b", "phi_l", "phi_a")]
-        qd = np.array([xs[n] for n in ("xd_b", "yd_b", "phid_b", "phid_l", "phid_a")])
-        M = np.array(fn(system.state_vector(xs), p))
-        gen = M @ qd  # generalized momenta
-        hinge = np.array(q[:2])
-        contact_phi = q[3] if swap else q[4]
-        r = hinge - c
-        # angular momentum about c: sum of p_phi + (r x linear momentum)
-        ang = gen[2] + gen[3] + gen[4] + r[0] * gen[1] - r[1] * gen[0]
-        axis = np.array([math.sin(contact_phi), -math.cos(contact_phi)])
-        return ang, axis @ gen[:2]
-
-    ang_m, along_m = momenta(xm, swap=False)
-    ang_p, along_p = momenta(xp, swap=True)
-    assert ang_p == pytest.approx(ang_m, rel=1e-9)
-    assert along_p == pytest.approx(along_m, rel=1e-9)
-    v = _tip_velocity(system, "leg", "flight", x_plus)
-    phi = xp["phi_l"]
-    assert abs(v @ np.array([math.cos(phi), math.sin(phi)])) < 1e-9
+    assert xp["tau"] == 0.0
+    # undo the relabelling to compare in the pre-impact labels
+    post = dict(xp, phi_b=xm["phi_b"], phi_l=xm["phi_l"], phi_a=xm["phi_a"])
+    post.update(phid_l=xp["phid_a"], phid_a=xp["phid_l"])
+    assert np.allclose(_momenta(post), _momenta(xm), rtol=1e-10, atol=1e-10)
+    assert abs(_value(system, "slip", tr.final_state, "stance")) < 1e-10  # (13)
+    assert _value(system, "leg_length", tr.final_state, "stance") == pytest.approx(0.5)
 
 
 def _swap(x: np.ndarray, names) -> np.ndarray:
-    """The relabelling of the touchdown reset (without the impact)."""
     d = dict(zip(names, x, strict=True))
     out = dict(d)
     out.update(phi_b=d["phi_b"] + math.pi, phi_l=d["phi_a"], phi_a=d["phi_l"] + 2 * math.pi)
-    out.update(phid_l=d["phid_a"], phid_a=d["phid_l"], s_l=d["s_a"], s_a=d["s_l"])
+    out.update(phid_l=d["phid_a"], phid_a=d["phid_l"])
     return np.array([out[n] for n in names])
 
 
@@ -163,21 +138,19 @@ def _swap(x: np.ndarray, names) -> np.ndarray:
 @given(
     st.lists(st.floats(-3, 3, allow_nan=False), min_size=5, max_size=5),
     st.lists(st.floats(-10, 10, allow_nan=False), min_size=5, max_size=5),
+    st.sampled_from([-1.0, 1.0]),
 )
-def test_flight_is_equivariant_under_the_swap(q, qd):
-    """Leg and arm are interchangeable: with the controls off, the flight flow commutes
-    with the relabelling, f(R x) = R f(x) (lengths at rest, so both limbs relax alike)."""
+def test_flight_is_equivariant_under_the_swap(q, qd, sign):
+    """Leg and arm are interchangeable (the chapter's half-cycle reduction): with the
+    controls off, f(R x) = R f(x) for either hinge-spring reading (arm offset dphi - pi)."""
     system = robots.get("flipflop")
     names = system.state_names
     x = system.state_vector(
-        dict(zip(("x_b", "y_b", "phi_b", "phi_l", "phi_a"), q, strict=True))
-        | dict(zip(("xd_b", "yd_b", "phid_b", "phid_l", "phid_a"), qd, strict=True))
-        | {"s_l": 0.5, "s_a": 0.5}
+        dict(zip(ZOO.Q_NAMES, q, strict=True)) | dict(zip(ZOO.QD_NAMES, qd, strict=True))
     )
     f = system.flow_function("flight")
-    p, u = system.parameter_vector(), system.input_vector()
+    p, u = system.parameter_vector({"tors_sign": sign}), system.input_vector()
     fx = np.array(f(0.0, x, p, u)).ravel()
     f_swapped = np.array(f(0.0, _swap(x, names), p, u)).ravel()
-    # R is affine: its linear part maps velocities
     expected = _swap(fx, names) - _swap(np.zeros_like(fx), names)
     assert np.allclose(f_swapped, expected, atol=1e-9)

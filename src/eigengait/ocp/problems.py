@@ -161,30 +161,32 @@ register_problem(
 )
 
 
-def _flipflop(intervals=36, steps=4, free_durations=0, optimise=0, evaluations=200, spread=0.5):
-    from eigengait.ocp.flipflop import optimise_stability, solve_periodic_flipflop
+def _flipflop(steps=3, boxed=0, tors_sign=-1, optimise=0, evaluations=60):
+    from eigengait.ocp.flipflop import optimise_design, printed_start_box, solve_periodic_flipflop
 
     res = solve_periodic_flipflop(
-        intervals=int(intervals), steps=int(steps), free_durations=bool(free_durations)
+        params={"tors_sign": float(tors_sign)},
+        start_box=printed_start_box() if boxed else None,
+        steps=int(steps),
     )
     summary = res.as_dict()
     if optimise:
-        stab = optimise_stability(res, max_evaluations=int(evaluations), spread=float(spread))
-        summary["stability"] = stab.as_dict()
+        opt = optimise_design(res, max_evaluations=int(evaluations), steps=int(steps))
+        summary["stability"] = opt.as_dict()
     return ProblemResult(summary, res.solution)
 
 
 register_problem(
     "flipflop",
     _flipflop,
-    "spec B5 flip-flop: periodic OCP (contact + flight, leg/arm swap), monodromy spectrum, "
-    "optionally (optimise=1) stability optimisation",
-    intervals=36,
-    steps=4,
-    free_durations=0,
+    "Mombaur's flip-flop (spec B5): periodic OCP at the chapter's design (boxed=1: x(0) "
+    "within the printed digits), 9 x 9 monodromy spectrum, optionally (optimise=1) the "
+    "outer Nelder-Mead loop re-solving the OCP per trial",
+    steps=3,
+    boxed=0,
+    tors_sign=-1,
     optimise=0,
-    evaluations=200,
-    spread=0.5,
+    evaluations=60,
 )
 
 

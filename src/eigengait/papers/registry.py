@@ -31,8 +31,9 @@ failing reproduction is recorded with its error and the demo goes on.
 * ``compass_stability``: the compass gait's spectral radius minimised (spec M3);
 * ``ocp_tutorial``: single vs multiple shooting on the tutorial problem (spec M1);
 * ``ocp_periodic_slip``: an energy-optimal periodic gait, replayed, with its multipliers;
-* ``flipflop_stability``: the flip-flop robot of spec B5: periodic OCP, closure of the
-  period, monodromy spectral radius before and after stability optimisation (spec M3);
+* ``flipflop_stability``: Mombaur's flip-flop robot (spec B5): the periodic flip-flop at
+  the chapter's design through its printed initial values, the nine multipliers, the
+  +30 % perturbation; ``--full`` adds the inner OCP with free x(0) and the outer loop;
 * ``oja_jumping``: the jumping-leg optimal reference of Stratmann et al. 2017, Fig. 1
   (demo size: 1 jump). The paper's size, Figs. 1-2 (8 jumps, the 18-value fixed-alpha
   sweep, alpha(t), the event-exact replay; about 15 CPU minutes), is not part of the demo:
@@ -49,6 +50,7 @@ from pathlib import Path
 from typing import Any
 
 from eigengait.papers.book.compass_gait import compass_gait, compass_gait_basin
+from eigengait.papers.book.flipflop import FULL as FLIPFLOP_FULL
 from eigengait.papers.book.flipflop import flipflop_stability
 from eigengait.papers.book.multiple_shooting import nmpc_rti, ocp_tutorial
 from eigengait.papers.book.slip_running import slip_family, slip_stability_map
@@ -256,11 +258,13 @@ REPRODUCTIONS: tuple[Reproduction, ...] = (
     ),
     Reproduction(
         "flipflop_stability",
-        "Flip-flop robot: periodic OCP, period closure, spectral radius before/after",
+        "Flip-flop robot: periodic flip-flop at the chapter's design, nine multipliers, "
+        "outer loop, robustness",
         "Mombaur, Fast Motions 2006 (spec B5, M2-M3)",
         ("flipflop",),
         flipflop_stability,
         seed="book",
+        full=FLIPFLOP_FULL,
     ),
 )
 

@@ -1,12 +1,25 @@
-"""Reproduction of the flip-flop benchmark (spec B5, M2-M3; issue 7 acceptance 5) for
-``eigengait demo``: the periodic OCP of the flip-flop robot, the closure of its period
-under the event-exact simulator, the spectrum of its monodromy matrix and the spectral
-radius before and after stability optimisation, with the robustness check.
+"""Reproduction of Mombaur's flip-flop chapter (Fast Motions in Biomechanics and Robotics,
+2006; spec B5, M2-M3; ``seeds/book/flip-flops-mombaur.txt``): the periodic flip-flop at
+the chapter's optimised design, its nine monodromy multipliers, the outer stability
+optimisation and the two robustness tests of Sect. 6.
 
-The spec prints the motion (T = 0.3 s, 0.15 s contact and flight, the initial values) but
-no multipliers; the chapter reports an open-loop *stable* flip-flop after optimisation. So
-the rows compare our period with the spec's, check that the period closes and that the
-optimisation lowers the radius; whether ``rho < 1`` was reached is in the row's note.
+What the chapter prints (Sect. 5) and how each is used here:
+
+* the model parameters: the model's defaults (:mod:`eigengait.robots.flipflop`);
+* the initial values ``x(0)`` and ``T = 0.3 s`` with both phase times at their lower
+  limits 0.15 s: the phase times are imposed (not compared: they are inputs); the initial
+  values are compared with the start of our inner OCP's solution (the chapter's problem
+  with its unprinted bounds assumed), and, separately, imposed within their printed
+  precision to ask whether a periodic flip-flop passes through them at all;
+* "open-loop stable", "a maximum eigenvalue of magnitude [withheld]" and the nine
+  magnitudes (withheld in the project's copy): rows whose published column holds the
+  chapter's statement (stable: every magnitude below one; two are zero; a third is very
+  small) and our magnitudes in ``ours``;
+* Sect. 6.1: the basin boundary in ``yd_b(0)`` "above +30 %": the perturbed run at +30 %;
+* Sect. 6.2: the pseudospectra of Fig. 11 (a figure; no number printed).
+
+The outer loop (every trial design re-solves the inner OCP) takes hours on two cores: it
+is the ``full`` size of the reproduction (rows ``not run`` in the demo).
 """
 
 from __future__ import annotations
@@ -15,147 +28,322 @@ from pathlib import Path
 
 import numpy as np
 
-from eigengait.papers.ledger import Figures, Rows, row
+from eigengait.papers.ledger import Figures, Rows, not_run, row
 
-B5 = "Mombaur, Fast Motions 2006 (spec B5)"
-
-
-M3 = "Mombaur, Fast Motions 2006 (spec M3)"
+SOURCE = "Mombaur, Fast Motions 2006 (spec B5)"
+WITHHELD = "[value withheld in the project's copy]"
+FULL = {"free_ocp": True, "outer_evaluations": 60, "restarts": 1}
+COMMAND = "eigengait reproduce book --full"
+STABLE_CLAIM = (
+    "Applying these stability optimization methods to the model of the periodic flip-flop "
+    "... leads to the open-loop stable motion visualized in Fig. 7. It is characterized by "
+    "a maximum eigenvalue of magnitude [value withheld]."
+)
+ZERO_CLAIM = (
+    "The two eigenvalues of zero come from the fact that the degrees of freedom of the robot "
+    "are reduced from five to four during the contact phase"
+)
+SMALL_CLAIM = "Another eigenvalue happens to be very small for this particular solution"
+BASIN_CLAIM = (
+    "The boundary of the basin of attraction of the stable solution is above +30% of the "
+    "reference value. Figure 10 shows the recovery process after a perturbations of +30%."
+)
+ZERO_TOL = 1e-6  # a multiplier below this (of a matrix with entries of order 1-10) is zero
 
 
 def flipflop_stability(
-    out: Path, *, intervals: int = 10, steps: int = 3, evaluations: int = 6
+    out: Path,
+    *,
+    free_ocp: bool = False,
+    outer_evaluations: int = 0,
+    restarts: int = 0,
+    steps: int = 3,
 ) -> tuple[Rows, Figures]:
-    """Solve the periodic OCP on ``intervals`` per phase, re-find the exact periodic
-    solution, then ``evaluations`` fixed-point searches of the stability optimisation
-    (demo size; the documented run takes 150-200, minutes) and short perturbed runs."""
-    from eigengait.ocp.flipflop import optimise_stability, solve_periodic_flipflop, stable_flipflop
+    """The chapter's rows (module docstring). The demo solves the inner OCP once, with
+    x(0) boxed to the printed digits (2-4 CPU minutes); ``free_ocp`` also solves it with
+    x(0) free (the chapter's inner problem) and compares its start with the printed
+    values; ``outer_evaluations`` > 0 runs the outer Nelder-Mead (each evaluation one
+    inner OCP solve) from the chapter's design."""
+    from eigengait import robots
+    from eigengait.ocp import flipflop as ff
 
-    res = solve_periodic_flipflop(intervals=intervals, steps=steps)
-    stab = optimise_stability(
-        res, max_evaluations=evaluations, restarts=0, amplitude=2e-3, samples=4, max_steps=6
+    zoo = robots.module("flipflop")
+    boxed = _solve(ff, start_box=ff.printed_start_box(), steps=steps)
+    free = _solve(ff, steps=steps) if free_ocp else None
+    rows: Rows = [_exists_row(boxed)]
+    if free is None:
+        rows.append(
+            not_run(
+                "[OCP optimum] x(0) and the nine multipliers of the inner OCP with x(0) free",
+                "the printed initial values; open-loop stable",
+                command=COMMAND,
+                kind="published-number",
+                claim="The initial values of the trajectory are x_b(0) = 0.0, y_b(0) = 0.439, ...",
+                place="Sect. 5",
+                source=SOURCE,
+            )
+        )
+    for name, res in (("printed x(0)", boxed), ("OCP optimum", free)):
+        if res is None or isinstance(res, Exception):
+            continue
+        rows += _multiplier_rows(res, name)
+    if free is not None and not isinstance(free, Exception):
+        rows += _initial_value_rows(free, zoo.PRINTED_STATE)
+    found = [r for r in (boxed, free) if r is not None and not isinstance(r, Exception)]
+    stable = found[0] if found else None
+    figures: Figures = []
+    if stable is not None:
+        rows.append(_basin_row(stable))
+        figures.append(plot_flipflop(stable, out / "flipflop.png"))
+    if outer_evaluations > 0 and stable is not None:
+        rows += _outer_rows(ff, stable, outer_evaluations, restarts, steps)
+    else:
+        rows.append(
+            not_run(
+                "outer loop: spectral radius after Nelder-Mead from the chapter's design",
+                "an open-loop stable flip-flop (spectral radius < 1)",
+                command=COMMAND,
+                kind="published-statement",
+                claim=STABLE_CLAIM,
+                place="Sect. 4.2, 5",
+                source=SOURCE,
+                note="each trial re-solves the inner OCP (minutes per trial)",
+            )
+        )
+    return rows, [f for f in figures if f]
+
+
+def _solve(ff, **kwargs):
+    """The inner OCP and its monodromy; the exception (a finding) if it has no solution."""
+    from eigengait.errors import EigengaitError
+
+    try:
+        return ff.solve_periodic_flipflop(**kwargs)
+    except (EigengaitError, RuntimeError) as err:
+        return err
+
+
+def _exists_row(res) -> dict:
+    ok = not isinstance(res, Exception)
+    return row(
+        "periodic flip-flop through the printed x(0) (within its printed digits), "
+        "T_contact = T_flight = 0.15 s",
+        "found" if ok else f"none: {str(res)[:160]}",
+        "the initial values of the trajectory are x_b(0) = 0.0, y_b(0) = 0.439, ...",
+        kind="published-statement",
+        claim="The initial values of the trajectory are x_b(0) = 0.0, y_b(0) = 0.439, "
+        "phi_b(0) = 0.2, phi_l(0) = 0.5, phi_a(0) = 4.273, ... The cycle time is T = 0.3 s",
+        place="Sect. 5",
+        compare="check",
+        ok=ok,
+        source=SOURCE,
+        cause=""
+        if ok
+        else "the inner OCP with x(0) boxed to the printed digits has no "
+        "solution in our model: a model difference (see robots/flipflop.py)",
+        note=""
+        if not ok
+        else f"cost int |u|^2 dt = {res.solution.cost:.4g}; exact period "
+        f"{res.fixed_point.period:.6f} s (imposed, not compared)",
     )
-    opt = stab.optimum
-    before, after = opt.initial.spectral_radius, opt.optimum.spectral_radius
-    _, stable_fp, stable = stable_flipflop()
+
+
+def _multiplier_rows(res, which: str) -> Rows:
+    mags = res.multiplier_magnitudes()
     rows = [
         row(
-            "flip-flop period (exact periodic solution)",
-            res.fixed_point.period,
-            0.3,
-            tolerance=1e-3,
-            unit="s",
-            source=B5,
-            note="contact and flight fixed at 0.15 s in the OCP; re-found by Newton",
-        ),
-        row(
-            "flip-flop period closes (event-exact simulator, Newton residual)",
-            res.fixed_point.residual,
-            1e-6,
+            f"[{which}] spectral radius |lambda_1| of the 9 x 9 monodromy matrix",
+            float(mags[0]),
+            f"{WITHHELD}; the solution is open-loop stable (spectral radius < 1)",
+            kind="published-statement",
+            claim=STABLE_CLAIM,
+            place="Sect. 5",
+            target=1.0,
             compare="at_most",
-            source="issue 7 acceptance 4-5",
-            note=f"OCP replay (RK4 mesh {intervals} x {steps}) periodicity error "
-            f"{res.replay.periodicity_error:.1e}",
-        ),
-        row(
-            "flip-flop spectral radius after optimisation",
-            after,
-            before,
-            compare="at_most",
-            source=M3,
-            note=f"before {before:.4f}; over {', '.join(opt.free)}; "
-            f"{opt.evaluations} fixed-point searches (demo size). The book's optimum is "
-            f"open-loop stable (rho < 1); so is ours after the 200 searches of "
-            f"docs/ocp-flipflop.md, not at demo size",
-        ),
-        row(
-            "flip-flop stored optimised design: spectral radius",
-            stable.spectral_radius,
-            1.0,
-            compare="at_most",
-            source=f"{M3}: an open-loop stable flip-flop",
-            note=f"STABLE_DESIGN of eigengait.ocp.flipflop (the 200-evaluation run of "
-            f"docs/ocp-flipflop.md), re-analysed: period {stable_fp.period:.4f} s",
-        ),
-        row(
-            "flip-flop perturbed runs: falls within 6 periods (0.2 %)",
-            f"{stab.before.fall_fraction:.2f} before, {stab.after.fall_fraction:.2f} after",
-            "no more falls after the optimisation (robustness check)",
-            compare="check",
-            ok=stab.after.fall_fraction <= stab.before.fall_fraction,
-            source=M3,
-            note=f"mean periods survived {stab.before.steps.mean():.1f} / "
-            f"{stab.after.steps.mean():.1f}",
-        ),
+            source=SOURCE,
+            cause=f"our periodic solution at the chapter's design is open-loop unstable "
+            f"(|lambda_1| = {mags[0]:.4g})",
+            note="magnitudes " + ", ".join(f"{m:.4g}" for m in mags),
+        )
     ]
-    fig = plot_flipflop(res, stab, str(out / "flipflop.png"), stable=stable)
-    return rows, [Path(fig).name]
+    for i, m in enumerate(mags[1:7], start=2):
+        rows.append(
+            row(
+                f"[{which}] |lambda_{i}|",
+                float(m),
+                f"{WITHHELD}; below 1 (open-loop stable)",
+                kind="published-statement",
+                claim=STABLE_CLAIM,
+                place="Sect. 5",
+                target=1.0,
+                compare="at_most",
+                source=SOURCE,
+                cause="outside the unit circle",
+            )
+        )
+    rows.append(
+        row(
+            f"[{which}] |lambda_8|, |lambda_9| (two zero multipliers)",
+            float(mags[7]),
+            f"{WITHHELD}; zero",
+            kind="published-statement",
+            claim=ZERO_CLAIM,
+            place="Sect. 5",
+            target=ZERO_TOL,
+            compare="at_most",
+            source=SOURCE,
+            cause="the monodromy matrix does not lose rank two",
+            note=f"|lambda_8| = {mags[7]:.2e}, |lambda_9| = {mags[8]:.2e}; zero below {ZERO_TOL:g}",
+            ok=bool(mags[8] <= ZERO_TOL),
+        )
+    )
+    rows.append(
+        row(
+            f"[{which}] |lambda_7| very small (but not zero)",
+            float(mags[6]),
+            f"{WITHHELD}; very small",
+            kind="published-statement",
+            claim=SMALL_CLAIM,
+            place="Sect. 5",
+            compare="check",
+            ok=bool(ZERO_TOL < mags[6] < 0.1 * mags[5]),
+            source=SOURCE,
+            cause=f"|lambda_7| = {mags[6]:.3g} against |lambda_6| = {mags[5]:.3g}",
+            note="'very small' read as nonzero and below a tenth of |lambda_6|",
+        )
+    )
+    return rows
 
 
-def plot_flipflop(res, stab, path: str, stable=None) -> str:
-    """Stick figures of the periodic solution, its feed-forward controls, and the
-    multipliers before and after the optimisation (and of the stored stable design,
-    ``stable``, a Floquet analysis) against the unit circle."""
+def _initial_value_rows(res, printed: dict) -> Rows:
+    start = res.start_state
+    rows = []
+    for name, text in printed.items():
+        if name == "x_b":
+            continue  # fixed to 0 (a translation)
+        rows.append(
+            row(
+                f"[OCP optimum] {name}(0)",
+                float(start[name]),
+                text,
+                kind="published-number",
+                claim=f"The initial values of the trajectory are ... {name}(0) = {text}",
+                place="Sect. 5",
+                source=SOURCE,
+                cause="our inner OCP (chapter's cost and constraints, unprinted bounds "
+                "assumed) finds another periodic flip-flop at the same design",
+            )
+        )
+    return rows
+
+
+def _basin_row(res) -> dict:
+    from eigengait.ocp.flipflop import perturbed_return
+
+    out = perturbed_return(res, "yd_b", 0.30, periods=30)
+    return row(
+        "perturbation of yd_b(0) by +30 %: returns to the periodic motion",
+        f"distance {out['distances'][0]:.3g} -> {out['distances'][-1]:.3g} after "
+        f"{len(out['distances']) - 1} periods"
+        if not out["fell"]
+        else f"falls ({out['fell']})",
+        "the boundary of the basin is above +30 % of the reference yd_b(0)",
+        kind="published-statement",
+        claim=BASIN_CLAIM,
+        place="Sect. 6.1, Fig. 10",
+        compare="check",
+        ok=bool(not out["fell"] and out["distances"][-1] < 1e-3 * out["distances"][0]),
+        source=SOURCE,
+        cause="our periodic solution does not recover from +30 % in yd_b(0)",
+        note="recovered: distance below 1e-3 of the initial one",
+    )
+
+
+def _outer_rows(ff, res, evaluations: int, restarts: int, steps: int) -> Rows:
+    opt = ff.optimise_design(res, max_evaluations=evaluations, restarts=restarts, steps=steps)
+    after = opt.optimum.spectral_radius
+    return [
+        row(
+            "outer loop: spectral radius after Nelder-Mead from the chapter's design",
+            after,
+            "an open-loop stable flip-flop (spectral radius < 1)",
+            kind="published-statement",
+            claim=STABLE_CLAIM,
+            place="Sect. 4.2, 5",
+            target=1.0,
+            compare="at_most",
+            source=SOURCE,
+            cause="the outer loop did not reach rho < 1 within its budget",
+            note=f"start {opt.initial.spectral_radius:.4g}; {opt.evaluations} inner OCP "
+            f"solves; free {', '.join(opt.free)}",
+        )
+    ]
+
+
+def plot_flipflop(res, path: Path) -> str:
+    """Stick figures of the periodic flip-flop, its controls, and the multipliers with
+    the eps-pseudospectra of the monodromy matrix (the chapter's Fig. 11)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from eigengait import robots
     from eigengait.sim import SimOptions, simulate
 
-    system = robots.get("flipflop")
-    x0 = res.fixed_point.state
     tr = simulate(
-        system,
-        x0,
+        res.pmap.system,
+        res.fixed_point.state,
         params=res.params,
-        mode="flight",
+        mode="stance",
         t_final=2 * res.fixed_point.period,
-        options=SimOptions(dense_dt=0.01),
+        options=SimOptions(dense_dt=0.005),
     )
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
     ax = axes[0]
-    for name, colour in (("leg_tip", "C0"), ("arm_tip", "C1")):
-        xs, zs = tr.output(f"{name}_x"), tr.output(f"{name}_z")
-        hx, hz = tr.output("hinge_x"), tr.output("hinge_z")
-        for i in range(0, len(tr.t), 3):
-            ax.plot([hx[i], xs[i]], [hz[i], zs[i]], color=colour, lw=0.8, alpha=0.7)
-    ax.plot(tr.output("hinge_x"), tr.output("hinge_z"), "k-", lw=1.2, label="hinge")
-    ax.axhline(0, color="0.4", lw=0.8)
-    ax.set_aspect("equal")
-    ax.set_title("two periods (blue: leg, orange: arm; they swap at touchdown)", fontsize=9)
-    ax.legend(loc="upper right")
-    ax = axes[1]
-    t = tr.t
-    for name in ("torque_l", "torque_a"):
-        ax.plot(t, tr.output(name), label=name)
-    ax.plot(t, 100 * tr.output("u_SEA_total"), label="u_SEA [cm]")
-    ax.set_xlabel("t [s]")
-    ax.set_title("feed-forward controls [Nm]")
-    ax.legend()
-    ax = axes[2]
-    th = np.linspace(0, 2 * np.pi, 200)
-    ax.plot(np.cos(th), np.sin(th), color="0.6", lw=0.8)
-    for ev, mark, label in (
-        (stab.optimum.initial, "x", "OCP optimum"),
-        (stab.optimum.optimum, "o", "stability-optimised"),
-    ):
-        mu = np.asarray(ev.floquet.nontrivial)
-        ax.plot(mu.real, mu.imag, mark, label=f"{label}: rho = {ev.spectral_radius:.3f}")
-    if stable is not None:
-        mu = np.asarray(stable.nontrivial)
+    hx, hz = tr.output("hinge_x"), tr.output("hinge_z")
+    for i in range(0, len(tr.t), 4):
         ax.plot(
-            mu.real,
-            mu.imag,
-            "s",
-            mfc="none",
-            label=f"stored design: rho = {stable.spectral_radius:.3f}",
+            [hx[i], tr.output("leg_tip_x")[i]], [hz[i], tr.output("leg_tip_z")[i]], "C0", lw=0.8
         )
-    ax.set_aspect("equal")
-    ax.set_title("monodromy multipliers")
+        ax.plot(
+            [hx[i], tr.output("arm_tip_x")[i]], [hz[i], tr.output("arm_tip_z")[i]], "C1", lw=0.8
+        )
+    ax.plot(hx, hz, "k-", lw=1.2, label="hinge")
+    ax.axhline(0, color="0.4", lw=0.8)
+    ax.set(aspect="equal", xlabel="x [m]", ylabel="height [m]")
+    ax.set_title("two half cycles (blue: leg, orange: arm; they swap at touchdown)", fontsize=9)
+    ax = axes[1]
+    ax.plot(tr.t, tr.output("torque_l"), label="u_tors leg [Nm]")
+    ax.plot(tr.t, tr.output("torque_a"), label="u_tors arm [Nm]")
+    ax.plot(tr.t, 100 * tr.output("u_SEA_total"), label="u_SEA [cm]")
+    ax.set(xlabel="time [s]", title="open-loop controls (piecewise constant)")
+    ax.legend(fontsize=8)
+    ax = axes[2]
+    C = res.fixed_point.jacobian
+    xs = np.linspace(-1.5, 1.5, 121)
+    X, Y = np.meshgrid(xs, xs)
+    S = np.array(
+        [
+            [np.linalg.svd((x + 1j * y) * np.eye(len(C)) - C, compute_uv=False)[-1] for x in xs]
+            for y in xs
+        ]
+    )
+    cs = ax.contour(X, Y, np.log10(S), levels=[-3, -2.5, -2, -1.5, -1], cmap="viridis")
+    ax.clabel(cs, fmt=lambda v: f"1e{v:g}", fontsize=7)
+    th = np.linspace(0, 2 * np.pi, 200)
+    ax.plot(np.cos(th), np.sin(th), color="0.5", lw=0.8)
+    mu = res.floquet.nontrivial
+    ax.plot(
+        np.real(mu),
+        np.imag(mu),
+        "kx",
+        label=f"multipliers, rho = {res.floquet.spectral_radius:.3f}",
+    )
+    ax.set(
+        aspect="equal", xlabel="Re", ylabel="Im", title="eps-pseudospectra of the monodromy matrix"
+    )
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
-    return path
+    return Path(path).name
