@@ -98,3 +98,38 @@ def test_periodic_solution_has_two_zero_multipliers():
     assert mags.size == 9
     assert mags[7] < 1e-6 and mags[8] < 1e-6  # the contact's rank drop (chapter, Sect. 5)
     assert mags[6] > mags[7]
+
+
+class _FakeResult:
+    """Stands in for a FlipflopResult in the row tests (magnitudes only)."""
+
+    def __init__(self, mags):
+        self._m = np.asarray(mags, dtype=float)
+
+    def multiplier_magnitudes(self):
+        return self._m
+
+
+def test_multiplier_rows_hold_the_chapters_statements_not_numbers():
+    from eigengait.papers.book import flipflop as repro
+
+    stable = _FakeResult([0.9, 0.8, 0.5, 0.4, 0.3, 0.2, 1e-3, 1e-12, 0.0])
+    rows = repro._multiplier_rows(stable, "t")
+    assert len(rows) == 9
+    assert all(repro.WITHHELD in r["published"] for r in rows)
+    assert all(r["kind"] == "published-statement" for r in rows)
+    assert [r["verdict"] for r in rows] == ["reproduced"] * 9
+    unstable = _FakeResult([1.586, 1.287, 0.836, 0.646, 0.111, 0.111, 1.2e-4, 1e-13, 0.0])
+    verdicts = [r["verdict"] for r in repro._multiplier_rows(unstable, "t")]
+    assert verdicts == ["differs", "differs"] + ["reproduced"] * 7
+    no_zeros = _FakeResult([0.9, 0.8, 0.5, 0.4, 0.3, 0.2, 0.1, 0.05, 0.01])
+    rows = repro._multiplier_rows(no_zeros, "t")
+    assert rows[7]["verdict"] == "differs" and rows[8]["verdict"] == "differs"
+
+
+def test_no_periodic_solution_is_a_differs_row():
+    from eigengait.papers.book import flipflop as repro
+
+    r = repro._exists_row(ModelError("Infeasible_Problem_Detected"))
+    assert r["verdict"] == "differs" and "Infeasible" in r["ours"]
+    assert r["kind"] == "published-statement" and "model difference" in r["cause"]

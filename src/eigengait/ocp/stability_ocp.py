@@ -37,7 +37,7 @@ from scipy.linalg import solve_discrete_lyapunov
 from scipy.optimize import brentq, minimize
 
 from eigengait.errors import ModelError
-from eigengait.ocp.stability import RadiusEvaluation
+from eigengait.ocp.stability import RadiusEvaluation, SpectralRadius
 from eigengait.orbits import FixedPoint, Floquet, OrbitError
 
 InnerSolve = Callable[[dict], tuple[FixedPoint, Floquet]]
@@ -113,9 +113,7 @@ class OCPSpectralRadius:
         self.evaluations.append(ev)
         return ev
 
-    def __call__(self, values) -> float:
-        ev = self.evaluate(values)
-        return ev.spectral_radius if ev.found else self.failure_value
+    __call__ = SpectralRadius.__call__  # the radius, or failure_value without a gait
 
 
 def minimize_smooth(

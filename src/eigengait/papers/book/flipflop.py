@@ -148,53 +148,55 @@ def _exists_row(res) -> dict:
     )
 
 
+def _bound_row(
+    quantity: str, ours: float, published: str, claim: str, bound: float, cause: str, **kw
+):
+    """A row ``ours <= bound`` for a statement of the chapter (withheld number)."""
+    return row(
+        quantity,
+        float(ours),
+        published,
+        kind="published-statement",
+        claim=claim,
+        place="Sect. 5",
+        target=bound,
+        compare="at_most",
+        source=SOURCE,
+        cause=cause,
+        **kw,
+    )
+
+
 def _multiplier_rows(res, which: str) -> Rows:
     mags = res.multiplier_magnitudes()
+    stable = f"{WITHHELD}; below 1 (open-loop stable)"
     rows = [
-        row(
+        _bound_row(
             f"[{which}] spectral radius |lambda_1| of the 9 x 9 monodromy matrix",
-            float(mags[0]),
+            mags[0],
             f"{WITHHELD}; the solution is open-loop stable (spectral radius < 1)",
-            kind="published-statement",
-            claim=STABLE_CLAIM,
-            place="Sect. 5",
-            target=1.0,
-            compare="at_most",
-            source=SOURCE,
-            cause=f"our periodic solution at the chapter's design is open-loop unstable "
+            STABLE_CLAIM,
+            1.0,
+            f"our periodic solution at the chapter's design is open-loop unstable "
             f"(|lambda_1| = {mags[0]:.4g})",
             note="magnitudes " + ", ".join(f"{m:.4g}" for m in mags),
         )
     ]
-    for i, m in enumerate(mags[1:7], start=2):
-        rows.append(
-            row(
-                f"[{which}] |lambda_{i}|",
-                float(m),
-                f"{WITHHELD}; below 1 (open-loop stable)",
-                kind="published-statement",
-                claim=STABLE_CLAIM,
-                place="Sect. 5",
-                target=1.0,
-                compare="at_most",
-                source=SOURCE,
-                cause="outside the unit circle",
-            )
+    rows += [
+        _bound_row(
+            f"[{which}] |lambda_{i}|", m, stable, STABLE_CLAIM, 1.0, "outside the unit circle"
         )
+        for i, m in enumerate(mags[1:7], start=2)
+    ]
     rows.append(
-        row(
+        _bound_row(
             f"[{which}] |lambda_8|, |lambda_9| (two zero multipliers)",
-            float(mags[7]),
+            mags[7],
             f"{WITHHELD}; zero",
-            kind="published-statement",
-            claim=ZERO_CLAIM,
-            place="Sect. 5",
-            target=ZERO_TOL,
-            compare="at_most",
-            source=SOURCE,
-            cause="the monodromy matrix does not lose rank two",
+            ZERO_CLAIM,
+            ZERO_TOL,
+            "the monodromy matrix does not lose rank two",
             note=f"|lambda_8| = {mags[7]:.2e}, |lambda_9| = {mags[8]:.2e}; zero below {ZERO_TOL:g}",
-            ok=bool(mags[8] <= ZERO_TOL),
         )
     )
     rows.append(
