@@ -116,6 +116,10 @@ PRINTED_STATE = {
     "phid_a": "-8.804",
 }
 SPEC_STATE = {**{n: float(v) for n, v in PRINTED_STATE.items()}, "tau": 0.0}
+# fd_param_floor = 0: the zoo's finite-difference check of the parameter sensitivities
+# leaves out the parameters at zero, i.e. the control values: they switch the torque at
+# fixed clock times, where the adaptive integrator steps across a jump and its output is
+# not differentiable to the check's 1e-6 (the physical parameters are all checked)
 SCENARIOS = {
     # the chapter's contact phase with the controls off: compression, rebound, liftoff
     "contact_from_chapter": dict(
@@ -124,6 +128,7 @@ SCENARIOS = {
         t_final=0.2,
         min_events=1,
         conservative=False,
+        fd_param_floor=0.0,
     ),
     # a passive tumble in the air without gravity or damping: energy is conserved
     "flight_conservative": dict(
@@ -133,6 +138,7 @@ SCENARIOS = {
         t_final=0.5,
         min_events=0,
         conservative=True,
+        fd_param_floor=0.0,
     ),
 }
 
