@@ -37,9 +37,11 @@ Hinge springs (eq. (1), line 3-5): the chapter writes the torsional spring of li
 chapter's half-cycle reduction needs); with ``rho_l = phi_l - phi_b`` and
 ``rho_a = phi_a - phi_b - pi`` the deflections are ``tors_sign * rho_i - dphi`` with
 ``tors_sign = -1`` (the printed equation). ``tors_sign = +1`` is the reading of our first
-model (springs on ``rho_i - dphi``), kept as an option for the comparison in
-:mod:`eigengait.papers.book.flipflop`. Motor torques ``u_tors_l``, ``u_tors_a`` act on the
-trunk with ``+u`` and on the limb with ``-u`` (eq. (1)).
+model (springs on ``rho_i - dphi``). The two are the same dynamics with the trunk angle
+shifted by ``2 dphi`` (``phi_b`` enters only through the springs): a solution with
+``tors_sign = -1`` and trunk angle ``phi_b`` is one with ``+1`` and ``phi_b - 2 dphi``; so
+the reading only decides the zero of the printed ``phi_b``. Motor torques ``u_tors_l``,
+``u_tors_a`` act on the trunk with ``+u`` and on the limb with ``-u`` (eq. (1)).
 
 Controls (Sect. 4.1: piecewise constant on the multiple-shooting grid): the inputs plus a
 feed-forward on ``tau``: ``GRID`` intervals in the contact (length ``T_c / GRID``) and

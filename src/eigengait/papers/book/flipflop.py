@@ -115,11 +115,12 @@ def flipflop_stability(
 
 def _solve(ff, **kwargs):
     """The inner OCP and its monodromy; the exception (a finding) if it has no solution."""
-    from eigengait.errors import EigengaitError
+    from eigengait.errors import ModelError, SimulationError
+    from eigengait.ocp.solution import OCPError
 
     try:
         return ff.solve_periodic_flipflop(**kwargs)
-    except (EigengaitError, RuntimeError) as err:
+    except (OCPError, SimulationError, ModelError) as err:
         return err
 
 
