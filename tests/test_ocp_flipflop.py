@@ -133,3 +133,39 @@ def test_no_periodic_solution_is_a_differs_row():
     r = repro._exists_row(ModelError("Infeasible_Problem_Detected"))
     assert r["verdict"] == "differs" and "Infeasible" in r["ours"]
     assert r["kind"] == "published-statement" and "model difference" in r["cause"]
+
+
+def _fake_inner(params):
+    """A stand-in inner problem: the 'periodic solution' of design (a, c) has the
+    monodromy matrix [[a, 1], [0, c]] (spectral radius max(|a|, |c|))."""
+    from types import SimpleNamespace
+
+    if params["a"] > 0.95:
+        raise ModelError("no periodic solution")
+    C = np.array([[params["a"], 1.0], [0.0, params["c"]]])
+    rho = float(np.abs(np.linalg.eigvals(C)).max())
+    return SimpleNamespace(jacobian=C, message=""), SimpleNamespace(spectral_radius=rho)
+
+
+def test_outer_nelder_mead_re_solves_the_inner_problem_per_trial():
+    from eigengait.ocp.stability import minimize_spectral_radius
+
+    obj = OCPSpectralRadius(_fake_inner, ["a", "c"])
+    bounds = {"a": (-1.0, 1.0), "c": (0.2, 1.0)}  # c >= 0.2: the box is active at the optimum
+    opt = minimize_spectral_radius(obj, {"a": 0.9, "c": 0.9}, bounds, max_evaluations=150)
+    assert opt.initial.spectral_radius == pytest.approx(0.9)
+    assert opt.optimum.spectral_radius == pytest.approx(0.2, abs=1e-3)
+    assert opt.evaluations == len(obj.evaluations)  # one inner solve per trial
+    assert all(-1.0 <= e.values[0] <= 1.0 and 0.2 <= e.values[1] <= 1.0 for e in obj.evaluations)
+
+
+def test_smooth_alternative_descends_on_the_smoothed_radius():
+    from eigengait.ocp.stability_ocp import minimize_smooth
+
+    obj = OCPSpectralRadius(_fake_inner, ["a", "c"], criterion="smoothed", eps=1e-3)
+    res = minimize_smooth(obj, [0.8, 0.9], {"a": (-0.5, 0.9), "c": (0.2, 1.0)})
+    found = [e for e in obj.evaluations if e.found]
+    assert res.fun == pytest.approx(min(e.spectral_radius for e in found))
+    assert res.x[1] == pytest.approx(0.2, abs=1e-3)  # down to the box, rho 0.2
+    # the smoothed criterion bounds the spectral radius from above
+    assert all(e.spectral_radius >= e.floquet.spectral_radius for e in found)
