@@ -32,7 +32,7 @@ from eigengait.papers.ledger import Figures, Rows, not_run, row
 
 SOURCE = "Mombaur, Fast Motions 2006 (spec B5)"
 WITHHELD = "[value withheld in the project's copy]"
-FULL = {"free_ocp": True, "outer_evaluations": 60, "restarts": 1}
+FULL = {"free_ocp": True, "readings": (-1.0, 1.0), "outer_evaluations": 60, "restarts": 1}
 COMMAND = "eigengait reproduce book --full"
 STABLE_CLAIM = (
     "Applying these stability optimization methods to the model of the periodic flip-flop "
@@ -55,6 +55,7 @@ def flipflop_stability(
     out: Path,
     *,
     free_ocp: bool = False,
+    readings: tuple[float, ...] = (-1.0,),
     outer_evaluations: int = 0,
     restarts: int = 0,
     steps: int = 3,
@@ -62,15 +63,21 @@ def flipflop_stability(
     """The chapter's rows (module docstring). The demo solves the inner OCP once, with
     x(0) boxed to the printed digits (2-4 CPU minutes); ``free_ocp`` also solves it with
     x(0) free (the chapter's inner problem) and compares its start with the printed
-    values; ``outer_evaluations`` > 0 runs the outer Nelder-Mead (each evaluation one
+    values; ``readings``: the hinge-spring readings (``tors_sign``) of the boxed solve
+    (-1: the printed eq. (1); +1: the other, a trunk-angle offset of 2 dphi);
+    ``outer_evaluations`` > 0 runs the outer Nelder-Mead (each evaluation one
     inner OCP solve) from the chapter's design."""
     from eigengait import robots
     from eigengait.ocp import flipflop as ff
 
     zoo = robots.module("flipflop")
-    boxed = _solve(ff, start_box=ff.printed_start_box(), steps=steps)
+    box = ff.printed_start_box()
+    boxes = {
+        sign: _solve(ff, params={"tors_sign": sign}, start_box=box, steps=steps)
+        for sign in readings
+    }
     free = _solve(ff, steps=steps) if free_ocp else None
-    rows: Rows = [_exists_row(boxed)]
+    rows: Rows = [_exists_row(res, sign) for sign, res in boxes.items()]
     if free is None:
         rows.append(
             not_run(
@@ -83,13 +90,14 @@ def flipflop_stability(
                 source=SOURCE,
             )
         )
-    for name, res in (("printed x(0)", boxed), ("OCP optimum", free)):
+    named = [(f"printed x(0), tors_sign {s:+g}", r) for s, r in boxes.items()]
+    for name, res in (*named, ("OCP optimum", free)):
         if res is None or isinstance(res, Exception):
             continue
         rows += _multiplier_rows(res, name)
     if free is not None and not isinstance(free, Exception):
         rows += _initial_value_rows(free, zoo.PRINTED_STATE)
-    found = [r for r in (boxed, free) if r is not None and not isinstance(r, Exception)]
+    found = [r for r in (*boxes.values(), free) if r is not None and not isinstance(r, Exception)]
     stable = found[0] if found else None
     figures: Figures = []
     if stable is not None:
@@ -124,11 +132,11 @@ def _solve(ff, **kwargs):
         return err
 
 
-def _exists_row(res) -> dict:
+def _exists_row(res, sign: float = -1.0) -> dict:
     ok = not isinstance(res, Exception)
     return row(
         "periodic flip-flop through the printed x(0) (within its printed digits), "
-        "T_contact = T_flight = 0.15 s",
+        f"T_contact = T_flight = 0.15 s, tors_sign {sign:+g}",
         "found" if ok else f"none: {str(res)[:160]}",
         "the initial values of the trajectory are x_b(0) = 0.0, y_b(0) = 0.439, ...",
         kind="published-statement",
