@@ -61,7 +61,7 @@ def flipflop_stability(
     steps: int = 3,
 ) -> tuple[Rows, Figures]:
     """The chapter's rows (module docstring). The demo solves the inner OCP once, with
-    x(0) boxed to the printed digits (2-4 CPU minutes); ``free_ocp`` also solves it with
+    x(0) boxed to the printed digits (about 1.5 CPU minutes); ``free_ocp`` also solves it with
     x(0) free (the chapter's inner problem) and compares its start with the printed
     values; ``readings``: the hinge-spring readings (``tors_sign``) of the boxed solve
     (-1: the printed eq. (1); +1: the other, a trunk-angle offset of 2 dphi);
