@@ -276,7 +276,7 @@ def perturbed_return(res: FlipflopResult, name: str, relative: float, *, periods
         try:
             z = pmap(z, fp.params)
         except OrbitError as err:
-            fell = str(err).split(":")[-1].strip()[:80] or "no return"
+            fell = f"{err.status or 'no return'}: {str(err)[:100]}"
             break
         dist.append(float(np.abs(z - fp.z).max()))
     return {"distances": dist, "fell": fell}

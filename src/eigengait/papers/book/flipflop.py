@@ -32,7 +32,7 @@ from eigengait.papers.ledger import Figures, Rows, not_run, row
 
 SOURCE = "Mombaur, Fast Motions 2006 (spec B5)"
 WITHHELD = "[value withheld in the project's copy]"
-FULL = {"free_ocp": True, "readings": (-1.0, 1.0), "outer_evaluations": 60, "restarts": 1}
+FULL = {"readings": (-1.0, 1.0), "outer_evaluations": 60, "restarts": 1}
 COMMAND = "eigengait reproduce book --full"
 STABLE_CLAIM = (
     "Applying these stability optimization methods to the model of the periodic flip-flop "
@@ -54,17 +54,18 @@ ZERO_TOL = 1e-6  # a multiplier below this (of a matrix with entries of order 1-
 def flipflop_stability(
     out: Path,
     *,
-    free_ocp: bool = False,
+    free_ocp: bool = True,
     readings: tuple[float, ...] = (-1.0,),
     outer_evaluations: int = 0,
     restarts: int = 0,
     steps: int = 3,
 ) -> tuple[Rows, Figures]:
-    """The chapter's rows (module docstring). The demo solves the inner OCP once, with
-    x(0) boxed to the printed digits (about 1.5 CPU minutes); ``free_ocp`` also solves it with
-    x(0) free (the chapter's inner problem) and compares its start with the printed
-    values; ``readings``: the hinge-spring readings (``tors_sign``) of the boxed solve
-    (-1: the printed eq. (1); +1: the other, a trunk-angle offset of 2 dphi);
+    """The chapter's rows (module docstring). The demo solves the inner OCP twice: with
+    x(0) boxed to the printed digits (about 1.5 CPU minutes) and, ``free_ocp``, with x(0)
+    free (the chapter's inner problem; its start compared with the printed values, its
+    monodromy matrix, the +30 % test and the figure); ``readings``: the hinge-spring
+    readings (``tors_sign``) of the boxed solve (-1: the printed eq. (1); +1: the other, a
+    trunk-angle offset of 2 dphi);
     ``outer_evaluations`` > 0 runs the outer Nelder-Mead (each evaluation one
     inner OCP solve) from the chapter's design."""
     from eigengait import robots
