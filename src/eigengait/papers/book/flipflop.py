@@ -258,7 +258,7 @@ def _basin_row(res) -> dict:
         f"distance {out['distances'][0]:.3g} -> {out['distances'][-1]:.3g} after "
         f"{len(out['distances']) - 1} periods"
         if not out["fell"]
-        else f"falls ({out['fell']})",
+        else f"falls after {len(out['distances']) - 1} half cycles ({out['fell'][:40]})",
         "the boundary of the basin is above +30 % of the reference yd_b(0)",
         kind="published-statement",
         claim=BASIN_CLAIM,
