@@ -469,6 +469,7 @@ ROW_BY_ROW = {
     "mujoco_trotting": "tests/test_papers_quadruped.py (slow)",
     "basin_rbf": "tests/test_papers_basin_rbf.py (slow)",
     "climber": "tests/test_papers_climber.py (slow)",
+    "flipflop_stability": "tests/test_ocp_flipflop.py",
 }
 
 # reproductions that take more than about 10 s at demo size: their ledger checks run in

@@ -35,8 +35,9 @@ failing reproduction is recorded with its error and the demo goes on.
   controller's closed-loop eigenvalues (Lee et al., Sect. 4);
 * ``schmitt_c_sweep``: Schmitt's touchdown-angle law on the point-mass SLIP (the c-sweep
   of Fig. 3c, the family of Fig. 3b, Newton's fallback at c = 0.1-0.3);
-* ``flipflop_stability``: the flip-flop robot of spec B5: periodic OCP, closure of the
-  period, monodromy spectral radius before and after stability optimisation (spec M3);
+* ``flipflop_stability``: Mombaur's flip-flop robot (spec B5): the periodic flip-flop at
+  the chapter's design through its printed initial values, the nine multipliers, the
+  +30 % perturbation; ``--full`` adds the inner OCP with free x(0) and the outer loop;
 * ``basin_rbf``: Giesl and Wagner's knee (Table 1: Floquet exponents, Borg bounds) and the
   RBF Lyapunov basin estimate (:mod:`eigengait.papers.book.basin_rbf`);
 * ``climber``: Clark and Koditschek's spring-assisted climber, Table 1 cases A-G
@@ -61,6 +62,7 @@ from eigengait.papers.book.capture_margins import capture_margins_repro
 from eigengait.papers.book.climber import climber_repro
 from eigengait.papers.book.cockroach_feedback import schmitt_c_sweep
 from eigengait.papers.book.compass_gait import compass_gait, compass_gait_basin
+from eigengait.papers.book.flipflop import FULL as FLIPFLOP_FULL
 from eigengait.papers.book.flipflop import flipflop_stability
 from eigengait.papers.book.lateral_leg_spring import lls_antenna_control
 from eigengait.papers.book.multiple_shooting import nmpc_rti, ocp_tutorial
@@ -317,11 +319,13 @@ REPRODUCTIONS: tuple[Reproduction, ...] = (
     ),
     Reproduction(
         "flipflop_stability",
-        "Flip-flop robot: periodic OCP, period closure, spectral radius before/after",
+        "Flip-flop robot: periodic flip-flop at the chapter's design, nine multipliers, "
+        "outer loop, robustness",
         "Mombaur, Fast Motions 2006 (spec B5, M2-M3)",
         ("flipflop",),
         flipflop_stability,
         seed="book",
+        full=FLIPFLOP_FULL,
     ),
     Reproduction(
         "capture_margins",
