@@ -386,9 +386,10 @@ def test_full_runs_a_reproduction_at_the_papers_size(capsys, tmp_path):
     run_reproduction(tmp_path, repro)
     run_reproduction(tmp_path, repro, full=True)
     assert seen == [1, 8]
-    # the demo runs the Oja reference at 1 jump; --full at the paper's 8 with the sweep
+    # the demo runs the Oja reference at the paper's 8 jumps; --full adds the sweep
     oja = next(r for r in REPRODUCTIONS if r.key == "oja_jumping")
-    assert oja.kwargs["jumps"] == 1 and oja.full["jumps"] == 8 and oja.full["sweep"] == 18
+    assert oja.kwargs["jumps"] == 8 and "sweep" not in oja.kwargs
+    assert oja.full["jumps"] == 8 and oja.full["sweep"] == 18
     code, _, err = run_json(capsys, "reproduce", "oja", "--out", str(tmp_path), "--full", "--quick")
     assert code == 2 and "--full and --quick" in err
 

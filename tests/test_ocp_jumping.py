@@ -49,6 +49,8 @@ def test_one_jump_optimum(one_jump):
     assert abs(s["alpha_over_pi"] - 1.75) < 0.1
     assert s["final_height_cm"] > 1.0
     assert s["bang_bang_fraction"] > 0.5
+    assert len(s["stance_sign_changes"]) == len(s["stance_intervals_off_bound"]) == 1
+    assert s["stance_intervals_off_bound"][0] <= len(sol.phases[0].v)
     assert np.all(sol.phases[1].v[:, 0] == 0.0)  # no control in flight
     assert np.all(np.abs(sol.phases[0].v[:, 0]) <= THETA_MAX + 1e-9)
 

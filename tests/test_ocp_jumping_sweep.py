@@ -36,7 +36,7 @@ def test_reproduction_rows_and_figures(ref, tmp_path_factory):
     from this run (printed with ``pytest -s``; the rows' comparisons with the paper are
     not asserted here)."""
     from eigengait.ocp.plots import plot_jumping
-    from eigengait.papers.oja import _fig1_rows, _write_reference, oja_alpha_rows
+    from eigengait.papers.oja_reference import _fig1_rows, _write_reference, oja_alpha_rows
 
     out = tmp_path_factory.mktemp("oja_full")
     rows = _fig1_rows(ref["summary"], 8)
@@ -44,11 +44,20 @@ def test_reproduction_rows_and_figures(ref, tmp_path_factory):
     more, figs = oja_alpha_rows(out, ref)
     _write_reference(out / "oja_reference.json", ref)
     for r in rows + more:
-        print(f"{r['quantity']}: ours {r['ours']}, paper {r['published']}, ok {r['ok']}")
+        print(f"{r['verdict']}: {r['quantity']}: ours {r['ours']}, paper {r['published']}")
     print("figures in", out)
     assert len(figs) == 2
     for name in ("oja_jumping_fig1.png", "oja_alpha_sweep_fig2a.png", "oja_alpha_t_fig2bc.png"):
         assert (out / name).stat().st_size > 1000
+    by = {r["quantity"]: r for r in rows + more}
+    # the findings of issue 14 (docs/ocp.md): structure reproduced, heights differ
+    assert by["alpha* (constant optimal weight angle)"]["verdict"] == "reproduced"
+    assert by["switch of theta_hat to the lowest trunk position"]["verdict"] == "reproduced"
+    assert by["fixed-alpha sweep: every value solved"]["verdict"] == "reproduced"
+    assert by["fixed-alpha sweep: alpha of the highest jump"]["verdict"] == "reproduced"
+    for q in ("limit height of the exponential fit of the peaks", "time constant of the fit",
+              "period of the limit cycle"):  # fmt: skip
+        assert by[q]["verdict"] == "differs" and "theta0" in by[q]["cause"]
 
 
 def test_constant_optimum_is_bang_bang_and_converges(ref):
@@ -56,6 +65,7 @@ def test_constant_optimum_is_bang_bang_and_converges(ref):
     assert ref["constant"].success
     assert abs(s["alpha_over_pi"] - 1.75) < 0.05  # paper: 1.75 pi, weights (1, -1)
     assert s["bang_bang_fraction"] > 0.6
+    assert s["stance_sign_changes"][1:] == [1] * 7  # one switch in every later stance
     # one switch per stance, at the lowest trunk position to within one control interval
     assert len(s["switch_times_s"]) == 8
     assert s["switch_to_lowest_point_s"] <= s["stance_interval_s"]
@@ -86,9 +96,8 @@ def test_sweep_peaks_at_the_free_optimum(ref):
     assert len(a) == 18
     assert a[0] == pytest.approx(1.1 * np.pi) and a[-1] == pytest.approx(1.95 * np.pi)
     ok = np.isfinite(h)
-    # every alpha > 1.5 pi is solved; at 1.40 and 1.35 pi IPOPT does not converge within
-    # SWEEP_MAX_ITER from the neighbour and the continuation stops there (docs/ocp.md)
-    assert np.all(ok[a > 1.5 * np.pi]), sweep["status"]
+    # every value solved: from the neighbour, or from scratch where that fails (1.1-1.4 pi)
+    assert np.all(ok), sweep["status"]
     best = a[np.nanargmax(h)]
     assert abs(best - alpha) <= (a[1] - a[0])  # within one grid spacing of alpha*
     # the free-alpha optimum bounds every fixed-alpha one (same local optimum family)

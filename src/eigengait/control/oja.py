@@ -6,9 +6,11 @@
 * :func:`peak_states`, :func:`is_converged`: states at the trunk peaks and the paper's
   convergence test (two consecutive peaks of ``(x_b2, q1, q2, q1d, q2d)`` differ by less
   than ``1e-3 (10 cm, pi, pi, pi, pi)``);
-* :func:`jump_height_screening`: jumping height over ``(c, alpha)`` with fixed weights
-  (Fig. 3A) as plain arrays;
-* :func:`oja_monte_carlo`: random ``(c, alpha0)`` trials with Oja's rule (Fig. 3A/B);
+* :func:`fixed_weight_run`, :func:`jump_height_screening`: jumping height over
+  ``(c, alpha)`` with fixed weights (Fig. 3A) as plain arrays (:func:`screening_arrays`),
+  :func:`refine_grid` around the peak;
+* :func:`oja_trial`, :func:`oja_monte_carlo`: random ``(c, alpha0)`` trials with Oja's
+  rule (Fig. 3A/B), :func:`monte_carlo_draws`;
 * :func:`principal_component_check`: converged weights vs an offline PCA of the same run;
 * :func:`switch_energy_check`: eq. (7) against the simulated jump of the spring potential.
 
@@ -16,15 +18,15 @@ ASSUMPTIONS (the paper is silent or we depart from it): jumping height is the pe
 height ``x_b2`` minus the trunk height of the leg standing at rest (``theta = theta0``),
 the reference the paper's experiment uses; a run counts as "fallen silent" if no
 switch happens in its last ``silent_window`` seconds; the Monte Carlo draws ``c`` over
-the screened energies with persistent motion and ``alpha0`` uniformly from the screened
-angles with persistent motion at the nearest of them (plus up to half a grid step);
-"improving" means the fixed-weight height at the converged angle exceeds that at
-``alpha0``; it runs Oja's rule with a configurable ``gamma`` (the converged weights are a
-fixed point of the slow, averaged Oja dynamics, which does not depend on ``gamma`` when
-``gamma`` is small against the jumping frequency; a larger ``gamma`` shortens the
-transient; the paper's 0.1 1/s needs several hundred seconds per trial; checked: from
-``alpha0 = 1.70 pi`` at c = 0.4 J, 1.7501 pi after 400 s at 0.1 1/s, 1.7507 pi after 60 s
-at 1 1/s).
+the screened energies with persistent motion and ``alpha0`` uniformly over the span of
+the screened angles alive at both screened energies that bracket ``c``
+(:func:`live_interval`); "improving" means the fixed-weight height at the converged
+angle exceeds that at ``alpha0``; it runs Oja's rule with a configurable ``gamma``
+(the converged weights are a fixed point of the slow, averaged Oja dynamics, which
+does not depend on ``gamma`` when ``gamma`` is small against the jumping frequency; a
+larger ``gamma`` shortens the transient; the paper's 0.1 1/s needs several hundred
+seconds per trial; checked: from ``alpha0 = 1.70 pi`` at c = 0.4 J, 1.7501 pi after 400 s
+at 0.1 1/s, 1.7507 pi after 60 s at 1 1/s).
 """
 
 from __future__ import annotations
@@ -140,34 +142,87 @@ def summarize(traj: Trajectory, standing: float, silent_window: float = 2.0) -> 
     return RunSummary(height, silent, is_converged(peaks) and not silent, alpha, liftoff)
 
 
-def jump_height_screening(
+@functools.lru_cache(maxsize=8)
+def _fixed_loop(plant: HybridSystem, eps_tau: float) -> HybridSystem:
+    """The bang-bang loop with fixed weights (``gamma = 0``), built once per plant."""
+    return modal_bang_bang(plant, eps_tau=eps_tau, energy=0.3, gamma=0.0)
+
+
+@functools.lru_cache(maxsize=8)
+def _oja_loop(plant: HybridSystem, eps_tau: float) -> HybridSystem:
+    """The bang-bang loop with Oja's rule (``gamma`` set per run), built once per plant."""
+    return modal_bang_bang(plant, eps_tau=eps_tau, energy=0.3, gamma=1.0)
+
+
+def _amplitude(plant: HybridSystem, energy: float, eps_tau: float) -> float:
+    k = float(plant.parameter_vector()[plant.parameter_names.index("k")])
+    return amplitude_for_energy(energy, eps_tau, k)
+
+
+def fixed_weight_run(
     plant: HybridSystem,
-    energies: Sequence[float],
-    alphas: Sequence[float],
+    energy: float,
+    alpha: float,
     *,
     eps_tau: float = 0.5,
     t_final: float = 8.0,
+) -> RunSummary:
+    """One point of the screening of Fig. 3A: the drop of section V-A1 with fixed weights
+    at angle ``alpha`` [rad] and energy per switch ``energy`` [J] (eq. 7), run for
+    ``t_final`` s and summarized (:func:`summarize`)."""
+    closed = _fixed_loop(plant, eps_tau)
+    init = {**drop_state(closed), "w1": math.sin(alpha), "w2": math.cos(alpha)}
+    amp = _amplitude(plant, energy, eps_tau)
+    traj = run_bang_bang(closed, t_final, init=init, params={"theta_hat": amp})
+    return summarize(traj, standing_height(plant))
+
+
+def oja_trial(
+    plant: HybridSystem,
+    energy: float,
+    alpha0: float,
+    *,
+    gamma: float = 1.0,
+    t_final: float = 60.0,
+    eps_tau: float = 0.5,
+) -> dict[str, float]:
+    """One Monte Carlo trial of section V-A1: the drop with Oja's rule from ``alpha0`` at
+    ``energy``; then the fixed-weight jumping heights at ``alpha0`` and at the converged
+    angle (:func:`fixed_weight_run`, 0 where the motion falls silent). Returns
+    ``alpha_final``, ``height0``, ``height_final`` [m] and ``converged``."""
+    closed = _oja_loop(plant, eps_tau)
+    init = {**drop_state(closed), "w1": math.sin(alpha0), "w2": math.cos(alpha0)}
+    amp = _amplitude(plant, energy, eps_tau)
+    traj = run_bang_bang(closed, t_final, init=init, params={"theta_hat": amp, "gamma": gamma})
+    res = summarize(traj, standing_height(plant))
+    heights = []
+    for a in (alpha0, res.alpha):
+        s = fixed_weight_run(plant, energy, a, eps_tau=eps_tau)
+        heights.append(0.0 if s.silent else s.height)
+    return {
+        "alpha_final": res.alpha,
+        "height0": heights[0],
+        "height_final": heights[1],
+        "converged": res.converged,
+    }
+
+
+def screening_arrays(
+    energies: Sequence[float], alphas: Sequence[float], runs: Sequence[RunSummary]
 ) -> dict[str, np.ndarray]:
-    """Fig. 3A: jumping height with fixed weights over ``energies`` (J, eq. 7) x
-    ``alphas`` (rad). Returns arrays ``energy (nc,)``, ``alpha (na,)``, ``height (nc, na)``
-    [m above standing, NaN where the motion falls silent], ``silent``, ``converged``
-    ``liftoff`` (bool, ``(nc, na)``), ``peak_alpha (nc,)`` (angle of the highest jump, NaN
-    if all silent) and ``theta_hat (nc,)``."""
+    """The screening of Fig. 3A as arrays from its runs (``runs`` row-major over
+    ``energies`` x ``alphas``): ``energy (nc,)``, ``alpha (na,)``, ``height (nc, na)``
+    [m above standing, NaN where the motion falls silent], ``silent``, ``converged``,
+    ``liftoff`` (bool, ``(nc, na)``) and ``peak_alpha (nc,)`` (angle of the highest jump,
+    NaN if all silent)."""
     energies, alphas = np.asarray(energies, float), np.asarray(alphas, float)
-    standing = standing_height(plant)
     shape = (energies.size, alphas.size)
-    height, silent = np.full(shape, np.nan), np.zeros(shape, bool)
-    conv, lift = np.zeros(shape, bool), np.zeros(shape, bool)
-    closed = modal_bang_bang(plant, eps_tau=eps_tau, energy=float(energies.max()), gamma=0.0)
-    k = float(plant.parameter_vector()[plant.parameter_names.index("k")])
-    amps = np.array([amplitude_for_energy(c, eps_tau, k) for c in energies])
-    for i, amp in enumerate(amps):
-        for j, a in enumerate(alphas):
-            init = {**drop_state(closed), "w1": math.sin(a), "w2": math.cos(a)}
-            traj = run_bang_bang(closed, t_final, init=init, params={"theta_hat": amp})
-            s = summarize(traj, standing)
-            silent[i, j], conv[i, j], lift[i, j] = s.silent, s.converged, s.liftoff
-            height[i, j] = np.nan if s.silent else s.height
+    if len(runs) != energies.size * alphas.size:
+        raise ModelError(f"screening: {len(runs)} runs for a {shape} grid")
+    silent = np.array([r.silent for r in runs]).reshape(shape)
+    height = np.array([np.nan if r.silent else r.height for r in runs]).reshape(shape)
+    conv = np.array([r.converged for r in runs]).reshape(shape)
+    lift = np.array([r.liftoff for r in runs]).reshape(shape)
     peak = np.array([alphas[np.nanargmax(r)] if np.isfinite(r).any() else np.nan for r in height])
     return {
         "energy": energies,
@@ -177,8 +232,38 @@ def jump_height_screening(
         "converged": conv,
         "liftoff": lift & ~silent,
         "peak_alpha": peak,
-        "theta_hat": amps,
     }
+
+
+def jump_height_screening(
+    plant: HybridSystem,
+    energies: Sequence[float],
+    alphas: Sequence[float],
+    *,
+    eps_tau: float = 0.5,
+    t_final: float = 8.0,
+) -> dict[str, np.ndarray]:
+    """Fig. 3A: jumping height with fixed weights over ``energies`` (J, eq. 7) x
+    ``alphas`` (rad), one :func:`fixed_weight_run` after the other (a process pool maps
+    the same function in :mod:`eigengait.papers.oja`); arrays of
+    :func:`screening_arrays` and ``theta_hat (nc,)``."""
+    runs = [
+        fixed_weight_run(plant, c, a, eps_tau=eps_tau, t_final=t_final)
+        for c in energies
+        for a in alphas
+    ]
+    out = screening_arrays(energies, alphas, runs)
+    out["theta_hat"] = np.array([_amplitude(plant, c, eps_tau) for c in out["energy"]])
+    return out
+
+
+def refine_grid(alphas: Sequence[float], heights, n: int = 20) -> np.ndarray:
+    """Section V-A1: ``n`` angles over the sub-interval between the neighbours of the
+    screened maximum of ``heights`` over ``alphas`` (the paper: 20)."""
+    heights = np.asarray(heights, float)
+    j = int(np.nanargmax(heights))
+    lo, hi = alphas[max(j - 1, 0)], alphas[min(j + 1, len(alphas) - 1)]
+    return np.linspace(lo, hi, n)
 
 
 def refine_peak(
@@ -187,18 +272,48 @@ def refine_peak(
     alphas: Sequence[float],
     heights,
     *,
-    n: int = 5,
+    n: int = 20,
     eps_tau: float = 0.5,
     t_final: float = 8.0,
 ) -> float:
-    """Section V-A1: the peak angle on ``n`` extra angles between the neighbours of the
-    screened maximum (``heights`` over ``alphas``); returns the angle of the highest."""
-    heights = np.asarray(heights, float)
-    j = int(np.nanargmax(heights))
-    lo, hi = alphas[max(j - 1, 0)], alphas[min(j + 1, len(alphas) - 1)]
-    fine = np.linspace(lo, hi, n)
+    """The peak angle on the :func:`refine_grid` of ``n`` angles; returns the angle of the
+    highest jump."""
+    fine = refine_grid(alphas, heights, n)
     scr = jump_height_screening(plant, [energy], fine, eps_tau=eps_tau, t_final=t_final)
     return float(scr["peak_alpha"][0])
+
+
+def live_interval(screening: dict[str, np.ndarray], energy: float) -> np.ndarray:
+    """Screened angles that keep the motion alive at ``energy``: those alive at both
+    screened energies that bracket it (at the nearest one outside the screened range).
+    The paper derives this interval empirically for each drawn energy (section V-A1)."""
+    energies, alphas, height = screening["energy"], screening["alpha"], screening["height"]
+    alive = np.isfinite(height)
+    hi = int(np.clip(np.searchsorted(energies, energy), 0, energies.size - 1))
+    lo = max(hi - 1, 0) if energies[hi] > energy else hi
+    return alphas[alive[lo] & alive[hi]]
+
+
+def monte_carlo_draws(
+    screening: dict[str, np.ndarray], trials: int, seed: int = 0
+) -> list[tuple[float, float]]:
+    """The ``(c, alpha0)`` tuples of the Monte Carlo of section V-A1: ``c`` uniform over
+    the screened energies with persistent motion (the paper's interval "which we found
+    to induce stable jumping"), ``alpha0`` uniform over the :func:`live_interval` at
+    ``c`` (between its smallest and largest angle)."""
+    rng = np.random.default_rng(seed)
+    energies, height = screening["energy"], screening["height"]
+    alive = np.isfinite(height).any(axis=1)
+    if not alive.any():
+        raise ModelError("the screening has no energy with persistent motion to draw from")
+    draws = []
+    while len(draws) < trials:
+        c = float(rng.uniform(energies[alive].min(), energies[alive].max()))
+        ok = live_interval(screening, c)
+        if ok.size == 0:
+            continue  # no screened angle alive at both neighbours: draw again
+        draws.append((c, float(rng.uniform(ok.min(), ok.max()))))
+    return draws
 
 
 def oja_monte_carlo(
@@ -211,50 +326,25 @@ def oja_monte_carlo(
     eps_tau: float = 0.5,
     seed: int = 0,
 ) -> dict[str, np.ndarray]:
-    """Monte Carlo of section V-A1: ``trials`` random ``(c, alpha0)``, Oja's rule on.
+    """Monte Carlo of section V-A1: ``trials`` random ``(c, alpha0)``
+    (:func:`monte_carlo_draws`), one :func:`oja_trial` after the other (a process pool maps
+    the same function in :mod:`eigengait.papers.oja`). Returns :func:`monte_carlo_arrays`."""
+    draws = monte_carlo_draws(screening, trials, seed)
+    runs = [
+        oja_trial(plant, c, a0, gamma=gamma, t_final=t_final, eps_tau=eps_tau) for c, a0 in draws
+    ]
+    return monte_carlo_arrays(draws, runs)
 
-    ``c`` uniform between the smallest and largest screened energies with persistent
-    motion (the paper: "the interval which we found to induce stable jumping"),
-    ``alpha0`` uniform among the screened angles with persistent motion at the nearest
-    such energy (plus a uniform
-    offset within one grid step). Returns arrays ``energy``, ``alpha0``, ``alpha_final``,
-    ``height0`` and ``height_final`` (fixed-weight heights at ``alpha0`` and
-    ``alpha_final``, m), ``improved`` (``height_final > height0``), ``converged``."""
-    rng = np.random.default_rng(seed)
-    energies, alphas, height = screening["energy"], screening["alpha"], screening["height"]
-    alive = np.isfinite(height).any(axis=1)
-    if not alive.any():
-        raise ModelError("the screening has no energy with persistent motion to draw from")
-    step = float(alphas[1] - alphas[0]) if alphas.size > 1 else 0.0
-    standing = standing_height(plant)
-    k = float(plant.parameter_vector()[plant.parameter_names.index("k")])
-    closed = modal_bang_bang(plant, eps_tau=eps_tau, energy=float(energies.max()), gamma=gamma)
-    fixed = modal_bang_bang(plant, eps_tau=eps_tau, energy=float(energies.max()), gamma=0.0)
+
+def monte_carlo_arrays(draws: Sequence[tuple[float, float]], runs: Sequence[dict]) -> dict:
+    """Arrays ``energy``, ``alpha0``, ``alpha_final``, ``height0``, ``height_final`` [m],
+    ``converged`` and ``improved`` (``height_final > height0``) of a Monte Carlo."""
     out = {
-        key: np.zeros(trials)
-        for key in ("energy", "alpha0", "alpha_final", "height0", "height_final")
+        "energy": np.array([c for c, _ in draws]),
+        "alpha0": np.array([a for _, a in draws]),
+        **{k: np.array([r[k] for r in runs]) for k in ("alpha_final", "height0", "height_final")},
+        "converged": np.array([bool(r["converged"]) for r in runs]),
     }
-    out["converged"] = np.zeros(trials, bool)
-    for n in range(trials):
-        c = rng.uniform(energies[alive].min(), energies[alive].max())
-        near = np.flatnonzero(alive)[np.argmin(np.abs(energies[alive] - c))]
-        row = height[near]
-        ok = alphas[np.isfinite(row)]
-        if ok.size == 0:
-            raise ModelError(f"no screened angle keeps the motion alive at c = {c:.3g} J")
-        a0 = float(rng.choice(ok) + rng.uniform(-0.5, 0.5) * step * (ok.size > 1))
-        amp = amplitude_for_energy(c, eps_tau, k)
-        init = {**drop_state(closed), "w1": math.sin(a0), "w2": math.cos(a0)}
-        traj = run_bang_bang(closed, t_final, init=init, params={"theta_hat": amp})
-        res = summarize(traj, standing)
-        heights = []
-        for a in (a0, res.alpha):
-            init = {**drop_state(fixed), "w1": math.sin(a), "w2": math.cos(a)}
-            s = summarize(run_bang_bang(fixed, 8.0, init=init, params={"theta_hat": amp}), standing)
-            heights.append(0.0 if s.silent else s.height)
-        out["energy"][n], out["alpha0"][n], out["alpha_final"][n] = c, a0, res.alpha
-        out["height0"][n], out["height_final"][n] = heights
-        out["converged"][n] = res.converged
     out["improved"] = out["height_final"] > out["height0"]
     return out
 

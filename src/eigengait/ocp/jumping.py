@@ -169,8 +169,8 @@ def jumping_ocp(setup: JumpSetup) -> OCP:
 
 def first_guess(ocp: OCP) -> OCPGuess:
     """A crude guess for one jump: standing still in stance, a ballistic hop of 2 cm."""
-    x0 = standing_state()
     names = ocp.system.state_names
+    x0 = np.array([ocp.initial.get(n, 0.0) for n in names], float)
     xs, vs, durs = [], [], []
     for ph in ocp.phases:
         n = ph.intervals
@@ -274,15 +274,18 @@ def jump_summary(sol: OCPSolution) -> dict:
     jumping heights per flight (apex trunk height over the standing height, from the
     nodes) and their times, period of the last jump, exponential fit
     ``h_inf - A exp(-t / tau)`` of the peaks (needs >= 4 jumps), bang-bang fraction of
-    the stance controls, and per stance the time between the switch of ``theta_hat``
+    the stance controls (and per stance ``stance_sign_changes`` of ``theta_hat`` and
+    ``stance_intervals_off_bound``, intervals below 98 % of the bound), and per stance the
+    time between the switch of ``theta_hat``
     and the lowest trunk position of the compression that launches the jump (the last
     sign change of ``x_b2d`` from - to +, linear between the nodes); its largest value
     is ``switch_to_lowest_point_s`` (paper: < 9.4 ms, "restricted by the numerical
     resolution"; ours is restricted by the control mesh ``stance_interval_s``)."""
-    z0 = standing_state()[1]
     names = sol.ocp.system.state_names
     j, jd = names.index("x_b2"), names.index("x_b2d")
+    z0 = float(sol.phases[0].x[0, j])  # the standing state the OCP starts from
     peaks, times, gaps, switches, lows, saturated, total = [], [], [], [], [], 0, 0
+    sign_changes, off_bound = [], []
     for ph in sol.phases:
         if ph.mode == "flight":
             i = int(np.argmax(ph.x[:, j]))
@@ -290,9 +293,13 @@ def jump_summary(sol: OCPSolution) -> dict:
             times.append(float(ph.t[i]))
             continue
         amp = ph.v[:, 0]
-        saturated += int(np.sum(np.abs(amp) >= 0.98 * THETA_MAX))
+        at_bound = np.abs(amp) >= 0.98 * THETA_MAX
+        saturated += int(np.sum(at_bound))
         total += len(amp)
-        flips = ph.t[1:-1][np.sign(amp[1:]) * np.sign(amp[:-1]) < 0]
+        flip = np.sign(amp[1:]) * np.sign(amp[:-1]) < 0
+        sign_changes.append(int(np.sum(flip)))
+        off_bound.append(int(np.sum(~at_bound)))
+        flips = ph.t[1:-1][flip]
         t_low = _last_lowest_time(ph.t, ph.x[:, jd])
         if flips.size and t_low is not None:
             k = int(np.argmin(np.abs(flips - t_low)))
@@ -304,6 +311,8 @@ def jump_summary(sol: OCPSolution) -> dict:
         "peak_times_s": times,
         "final_height_cm": 100 * peaks[-1],
         "bang_bang_fraction": saturated / max(total, 1),
+        "stance_sign_changes": sign_changes,
+        "stance_intervals_off_bound": off_bound,
         "switch_times_s": switches,
         "lowest_times_s": lows,
         "switch_to_lowest_point_s": max(gaps, default=float("nan")),

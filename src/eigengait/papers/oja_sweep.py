@@ -23,7 +23,7 @@ from eigengait.ocp.jumping import (
     solve_jumping,
     solver_options,
 )
-from eigengait.ocp.solution import OCPSolution
+from eigengait.ocp.solution import OCPError, OCPSolution
 from eigengait.ocp.solve import SolverOptions, solve_ocp
 
 SWEEP = (1.1 * np.pi, 1.95 * np.pi)
@@ -40,6 +40,15 @@ def _options(max_iter: int = 1500):
 SWEEP_MAX_ITER = 300
 
 
+def _from_scratch(setup: JumpSetup, method) -> OCPSolution:
+    """A fixed-``alpha`` optimum by its own continuation in the number of jumps (1, 2, 4,
+    8 from :func:`~eigengait.ocp.jumping.first_guess`), the failed solve when it fails."""
+    try:
+        return solve_jumping(setup, method=method)
+    except OCPError as err:
+        return err.solution
+
+
 def alpha_sweep(
     *,
     jumps: int = 8,
@@ -47,39 +56,39 @@ def alpha_sweep(
     constant: OCPSolution | None = None,
     method="multiple_shooting",
     setup: JumpSetup | None = None,
-    give_up_after: int = 2,
     log: Callable[[str], None] | None = None,
 ) -> dict:
     """Final jumping height for ``n`` fixed ``alpha`` in ``SWEEP`` (NaN where IPOPT does
     not succeed, with its status), by continuation in ``alpha`` outwards from the
     constant-``alpha`` optimum ``constant`` (solved if not given), each solve started
-    from its neighbour's solution with at most ``SWEEP_MAX_ITER`` iterations. After
-    ``give_up_after`` failures in a row the rest of that direction is not attempted
-    (status ``"not attempted: continuation lost"``); ``log`` gets one line per solve."""
+    from its neighbour's solution with at most ``SWEEP_MAX_ITER`` iterations. Where that
+    fails the value is solved from scratch by continuation in the number of jumps
+    (:func:`_from_scratch`; ``status`` then says ``"(from scratch)"``) and the
+    continuation goes on from it. ``log`` gets one line per solve."""
     base = setup or JumpSetup(jumps)
     if constant is None:
         constant = solve_jumping(base, method=method)
     alphas = np.linspace(*SWEEP, n)
     start = int(np.argmin(np.abs(alphas - constant.static("alpha"))))
-    heights, status = np.full(n, np.nan), ["not attempted: continuation lost"] * n
+    heights, status = np.full(n, np.nan), ["not solved"] * n
     iterations = [0] * n
     for order in (range(start, n), range(start - 1, -1, -1)):
-        prev, failures = constant, 0
+        prev = constant
         for i in order:
-            if failures >= give_up_after:
-                break
-            ocp = jumping_ocp(JumpSetup(**{**base.__dict__, "alpha": float(alphas[i])}))
+            fixed = JumpSetup(**{**base.__dict__, "alpha": float(alphas[i])})
+            ocp = jumping_ocp(fixed)
             guess = extend_guess(ocp, prev)
             sol = solve_ocp(ocp, guess, method=method, options=_options(SWEEP_MAX_ITER))
-            status[i], iterations[i] = sol.status, sol.iterations
+            how = "from the neighbour"
+            if not sol.success:
+                sol, how = _from_scratch(fixed, method), "from scratch"
+            status[i], iterations[i] = f"{sol.status} ({how})", sol.iterations
             if sol.success:
                 heights[i] = jump_summary(sol)["final_height_cm"]
-                prev, failures = sol, 0
-            else:
-                failures += 1
+                prev = sol
             if log is not None:
                 log(
-                    f"alpha {alphas[i] / np.pi:.3f} pi: {sol.status}, {sol.iterations} it, "
+                    f"alpha {alphas[i] / np.pi:.3f} pi: {status[i]}, {sol.iterations} it, "
                     f"{heights[i]:.3f} cm"
                 )
     return {
@@ -133,6 +142,8 @@ def alpha_t_summary(sol: OCPSolution) -> dict:
     return {
         "final_height_cm": s["final_height_cm"],
         "bang_bang_fraction": s["bang_bang_fraction"],
+        "stance_sign_changes": s["stance_sign_changes"],
+        "stance_intervals_off_bound": s["stance_intervals_off_bound"],
         "alpha_at_stance_ends_over_pi": (np.array(ends) / np.pi).tolist(),
         "largest_alpha_jump_over_pi": max(jumps, default=0.0) / np.pi,
         "switch_to_lowest_point_s": s["switch_to_lowest_point_s"],

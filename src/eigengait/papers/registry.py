@@ -33,10 +33,11 @@ failing reproduction is recorded with its error and the demo goes on.
 * ``ocp_periodic_slip``: an energy-optimal periodic gait, replayed, with its multipliers;
 * ``flipflop_stability``: the flip-flop robot of spec B5: periodic OCP, closure of the
   period, monodromy spectral radius before and after stability optimisation (spec M3);
-* ``oja_jumping``: the jumping-leg optimal reference of Stratmann et al. 2017, Fig. 1
-  (demo size: 1 jump). The paper's size, Figs. 1-2 (8 jumps, the 18-value fixed-alpha
-  sweep, alpha(t), the event-exact replay; about 15 CPU minutes), is not part of the demo:
-  ``eigengait reproduce oja --full --out OUT`` (:data:`eigengait.papers.oja.OJA_FULL`).
+* ``oja_jumping``: the jumping-leg optimal reference of Stratmann et al. 2017, Fig. 1 at
+  the paper's 8 jumps (about 1-2 CPU minutes). Fig. 2 (the 18-value fixed-alpha sweep,
+  alpha(t)) and the event-exact replay (about 15 CPU minutes more) are ``not run`` rows in
+  the demo: ``eigengait reproduce oja --full --out OUT``
+  (:data:`eigengait.papers.oja.OJA_FULL`).
 """
 
 from __future__ import annotations
@@ -65,7 +66,7 @@ from eigengait.papers.ledger import (  # noqa: F401 - re-exported for the demo p
     tally,
 )
 from eigengait.papers.modal_matching import modal_jumping_repro, modal_matching
-from eigengait.papers.oja import OJA_FULL, oja_bang_bang, oja_jumping
+from eigengait.papers.oja import OJA_DEMO, OJA_FULL, oja_bang_bang, oja_jumping
 from eigengait.papers.quadruped import (
     TROT_SOURCE,
     duffing_backbone,
@@ -250,7 +251,7 @@ REPRODUCTIONS: tuple[Reproduction, ...] = (
         "Stratmann, Lakatos, Oezparpucu, Albu-Schaeffer, RA-L 2017",
         ("jumping_leg",),
         oja_jumping,
-        kwargs={"jumps": 1, "intervals": (10, 6, 25)},
+        kwargs=OJA_DEMO,
         seed="oja",
         full=OJA_FULL,
     ),
