@@ -61,14 +61,6 @@ FIRST_STANCE_MAX = 1.0  # s, longest first stance (the leg pumps from rest befor
 #: 3.2 Hz) are resolved by one step per interval. Convergence check in docs/ocp.md.
 REFERENCE_INTERVALS = (15, 20, 40)
 REFERENCE_STEPS = 1
-PAPER = {
-    "alpha_star_over_pi": 1.75,
-    "limit_height_cm": 4.77,
-    "period_s": 0.41,
-    "time_constant_s": 2.19,
-    "sweep_range_cm": (1.82, 4.78),
-    "alpha_t_gain_percent": 1.9,
-}
 
 
 @functools.cache

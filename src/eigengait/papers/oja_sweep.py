@@ -64,14 +64,16 @@ def alpha_sweep(
     from its neighbour's solution with at most ``SWEEP_MAX_ITER`` iterations. Where that
     fails the value is solved from scratch by continuation in the number of jumps
     (:func:`_from_scratch`; ``status`` then says ``"(from scratch)"``) and the
-    continuation goes on from it. ``log`` gets one line per solve."""
+    continuation goes on from it; what is still unsolved is started once more from its
+    nearest solved neighbour on either side (up to 1500 iterations). ``log`` gets one
+    line per solve."""
     base = setup or JumpSetup(jumps)
     if constant is None:
         constant = solve_jumping(base, method=method)
     alphas = np.linspace(*SWEEP, n)
     start = int(np.argmin(np.abs(alphas - constant.static("alpha"))))
     heights, status = np.full(n, np.nan), ["not solved"] * n
-    iterations = [0] * n
+    iterations, solutions = [0] * n, [None] * n
     for order in (range(start, n), range(start - 1, -1, -1)):
         prev = constant
         for i in order:
@@ -85,12 +87,28 @@ def alpha_sweep(
             status[i], iterations[i] = f"{sol.status} ({how})", sol.iterations
             if sol.success:
                 heights[i] = jump_summary(sol)["final_height_cm"]
-                prev = sol
+                prev = solutions[i] = sol
             if log is not None:
                 log(
                     f"alpha {alphas[i] / np.pi:.3f} pi: {status[i]}, {sol.iterations} it, "
                     f"{heights[i]:.3f} cm"
                 )
+    # a last pass: what is still unsolved, from its nearest solved neighbour on either
+    # side (e.g. 1.2 pi from 1.1 pi, whose own start from scratch converged)
+    for i in [i for i in range(n) if not np.isfinite(heights[i])]:
+        done = [k for k in range(n) if np.isfinite(heights[k])]
+        if not done or solutions[min(done, key=lambda k: abs(k - i))] is None:
+            continue
+        near = min(done, key=lambda k: abs(k - i))
+        ocp = jumping_ocp(JumpSetup(**{**base.__dict__, "alpha": float(alphas[i])}))
+        sol = solve_ocp(ocp, extend_guess(ocp, solutions[near]), method=method,
+                        options=_options())  # fmt: skip
+        status[i] = f"{sol.status} (from {alphas[near] / np.pi:.2f} pi)"
+        iterations[i] = sol.iterations
+        if sol.success:
+            heights[i], solutions[i] = jump_summary(sol)["final_height_cm"], sol
+        if log is not None:
+            log(f"alpha {alphas[i] / np.pi:.3f} pi: {status[i]}, {heights[i]:.3f} cm")
     return {
         "alphas": alphas.tolist(),
         "heights_cm": heights.tolist(),
