@@ -25,10 +25,11 @@ OJA_FULL = {**OJA_DEMO, "sweep": 18}
 FULL_COMMAND = "eigengait reproduce oja --full --out OUT"
 #: Why our optimal reference differs from the paper's numbers (see docs/ocp.md).
 REFERENCE_CAUSE = (
-    "model differences the paper leaves open: link inertias from CAD (ours uniform rods), "
-    "the SEA rest posture theta0 (ours (-0.5, 0.5) rad; eq. (9) has none and theta = 0 "
-    "would be the straight, singular leg) and hence the standing state the jumping "
-    "height is measured from"
+    "model differences the paper leaves open, chiefly the SEA rest posture theta0 (ours "
+    "(-0.5, 0.5) rad; eq. (9) has none and theta = 0 would be the straight, singular leg): "
+    "with theta0 = (-0.7, 0.7) the 8-jump optimum has the paper's period (0.411 s) and a "
+    "limit of 4.96 cm, but alpha* = 1.673 pi and three switches per stance (docs/ocp.md); "
+    "also the link inertias from CAD (ours uniform rods)"
 )
 
 
