@@ -105,7 +105,10 @@ def _fig1_rows(s: dict, jumps: int) -> Rows:
             ok=all(bang), source=src,
             note=f"per stance: {per_stance} (intervals below 98 % of the bound); "
             f"{100 * s['bang_bang_fraction']:.0f} % of all stance intervals at the bound",
-            cause="a stance has more intervals off the bound than switches"),
+            cause="more intervals off the bound than switches in stance(s) "
+            + ", ".join(str(k + 1) for k, b in enumerate(bang) if not b)
+            + " (the first stance pumps the leg from rest; its amplitude chatters on a "
+            "grazing arc with F_n near 0, docs/ocp.md)"),
     ]  # fmt: skip
     q, pub, kind, claim, pl, unit = specs[2]
     rows.append(row(
