@@ -404,9 +404,10 @@ def test_full_runs_a_reproduction_at_the_papers_size(capsys, tmp_path):
     run_reproduction(tmp_path, repro)
     run_reproduction(tmp_path, repro, full=True)
     assert seen == [1, 8]
-    # the demo runs the Oja reference at 1 jump; --full at the paper's 8 with the sweep
+    # the demo runs the Oja reference at the paper's 8 jumps; --full adds the sweep
     oja = next(r for r in REPRODUCTIONS if r.key == "oja_jumping")
-    assert oja.kwargs["jumps"] == 1 and oja.full["jumps"] == 8 and oja.full["sweep"] == 18
+    assert oja.kwargs["jumps"] == 8 and "sweep" not in oja.kwargs
+    assert oja.full["jumps"] == 8 and oja.full["sweep"] == 18
     code, _, err = run_json(capsys, "reproduce", "oja", "--out", str(tmp_path), "--full", "--quick")
     assert code == 2 and "--full and --quick" in err
 
@@ -470,6 +471,8 @@ ROW_BY_ROW = {
     "basin_rbf": "tests/test_papers_basin_rbf.py (slow)",
     "climber": "tests/test_papers_climber.py (slow)",
     "flipflop_stability": "tests/test_ocp_flipflop.py",
+    "oja_bang_bang": "tests/test_papers_oja.py",
+    "oja_jumping": "tests/test_papers_oja.py",
 }
 
 # reproductions that take more than about 10 s at demo size: their ledger checks run in
