@@ -70,7 +70,7 @@ def test_user_model_references_and_their_errors(tmp_path, monkeypatch, capsys):
         robots.get("missing.py:build")
     with pytest.raises(ModelError, match="no module named 'no_such_pkg'"):
         robots.get("no_such_pkg.robot:build")
-    with pytest.raises(ModelError, match="expected a name"):
+    with pytest.raises(ModelError, match="model name must be a string, got NoneType"):
         robots.get(None)
     with pytest.raises(ModelError, match=r"unknown model 'slipp'\. Did you mean 'slip'"):
         robots.get("slipp")

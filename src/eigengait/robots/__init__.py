@@ -11,7 +11,7 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass
 
-from eigengait.errors import ModelError, unknown_name
+from eigengait.errors import unknown_name
 from eigengait.model.hybrid import HybridSystem
 
 # name -> module (lazy, so importing the zoo does not build every model)
@@ -68,7 +68,7 @@ def module(name: str):
     ``"package.module:build"`` or an installed entry point
     (:mod:`eigengait.robots.references`)."""
     if not isinstance(name, str):
-        raise ModelError(f"model: expected a name (str), got {type(name).__name__} {name!r}")
+        raise unknown_name("model", name, _REGISTRY)  # names the type
     if name in _REGISTRY:
         return importlib.import_module(_REGISTRY[name])
     from eigengait.robots.references import installed, is_reference, resolve

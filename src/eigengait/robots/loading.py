@@ -19,7 +19,7 @@ def load_module(name: str):
     from eigengait.robots.references import installed, is_reference
 
     if not isinstance(name, str):
-        raise ModelError(f"model: expected a name (str), got {type(name).__name__} {name!r}")
+        raise unknown_name("model", name, robots._REGISTRY)  # names the type
     if name not in robots._REGISTRY and not is_reference(name) and name not in installed():
         raise unknown_name("model", name, [*robots._REGISTRY, *installed()])
     try:
