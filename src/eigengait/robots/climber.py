@@ -73,6 +73,9 @@ SCENARIOS = {
 RPM = 2 * math.pi / 60
 
 
+DRAWING = [["wall", "body"]]
+
+
 def build(spring: str = "none") -> HybridSystem:
     """Build the climber's stance phase with the spring law ``spring`` (module
     docstring)."""
@@ -113,6 +116,11 @@ def build(spring: str = "none") -> HybridSystem:
     b.transition("fall", "stance", None, guard=x + R, direction="falling")
     b.output("motor_force", motor)
     b.output("spring_force", spring_force)
+    # drawing: the body climbing the wall (x up), beside the wall line at 0
+    b.output("wall_x", 0 * x - 0.05)
+    b.output("wall_z", x)
+    b.output("body_x", 0 * x)
+    b.output("body_z", x)
     return b.build(initial_mode="stance")
 
 

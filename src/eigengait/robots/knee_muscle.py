@@ -63,6 +63,9 @@ def hill_extensor(u, f_iso):
     )
 
 
+DRAWING = [["foot", "hip"]]
+
+
 def build() -> HybridSystem:
     """Build the knee model (module docstring)."""
     b = HybridSystemBuilder(
@@ -101,6 +104,11 @@ def build() -> HybridSystem:
     b.output("E_ext", e_ext)
     b.output("E_flex", e_flex)
     b.output("x_ref", xt)
+    # drawing: the foot on the ground and the hip at height x (the knee model's line)
+    b.output("foot_x", 0 * x)
+    b.output("foot_z", 0 * x)
+    b.output("hip_x", 0 * x)
+    b.output("hip_z", x)
     return b.build(initial_mode="stance")
 
 
