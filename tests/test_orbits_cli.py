@@ -114,8 +114,11 @@ def test_gait_family_command(capsys, tmp_path):
     assert code == 0 and len(doc["branches"]) == 2
     kinds = {b["kind"] for br in doc["branches"] for b in br["bifurcations"]}
     assert "flip" in kinds
-    saved = json.loads(out.read_text())
-    assert len(saved["values"]) == sum(len(b["values"]) for b in doc["branches"]) - 1
+    from eigengait.orbits.continuation import GaitFamily
+
+    saved = GaitFamily.load(out)  # the joined family, both branches, the start once
+    assert len(saved.values) == sum(len(b["values"]) for b in doc["branches"]) - 1
+    assert json.loads(out.read_text())["summary"]["parameter"] == "alpha0"
     assert png.stat().st_size > 10_000
 
 
