@@ -17,7 +17,8 @@ from eigengait.papers import oja as paper
 from eigengait.papers import oja_reference as ref
 from eigengait.papers.ledger import KINDS
 
-SEED = "/work/shared/seeds/oja-bang-bang-stratmann2017.txt"
+# the seed text lies in shared/ beside the project (CI lays a copy there too)
+SEED = Path(__file__).resolve().parents[2] / "shared" / "seeds" / "oja-bang-bang-stratmann2017.txt"
 
 
 def _by_quantity(rows):
@@ -169,10 +170,8 @@ def test_claims_are_quoted_from_the_seed():
     """Every claim is the paper's text (up to the seed's LaTeX and our ellipses)."""
     import re
 
-    try:
-        text = Path(SEED).read_text()
-    except OSError:
-        pytest.skip("seed text not available")
+    assert Path(SEED).is_file(), f"the seed text {SEED} is missing (shared/ beside the project)"
+    text = Path(SEED).read_text()
 
     latex = {"mathrm", "text", "boldsymbol", "mathbf", "hat", "left", "right", "frac"}
 
